@@ -1,0 +1,46 @@
+"""kinoplan: real-time kinodynamic planning and tracking for omnidirectional robots
+among moving obstacles (RoboCup Middle Size League).
+
+The public names below are the contract in DESIGN.md. They are imported lazily so that
+``import kinoplan`` stays fast and front ends (plots, CLI) load only when used.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+__version__ = "0.1.0"
+
+_EXPORTS = {
+    "InvalidInputError": "kinoplan.errors",
+    "Trajectory": "kinoplan.trajectory",
+    "DoubleIntegrator": "kinoplan.dynamics.double_integrator",
+    "TranslationLimits": "kinoplan.dynamics.limits",
+    "rotation_profile": "kinoplan.dynamics.rotation",
+    "RotationProfile": "kinoplan.dynamics.rotation",
+    "MovingCircle": "kinoplan.world.obstacles",
+    "TrajectoryObstacle": "kinoplan.world.obstacles",
+    "Field": "kinoplan.world.field",
+    "World": "kinoplan.world.world",
+    "PlannerConfig": "kinoplan.planning.config",
+    "plan": "kinoplan.planning.rrt_star",
+    "PlanResult": "kinoplan.planning.result",
+    "PlanStatus": "kinoplan.planning.result",
+    "Termination": "kinoplan.planning.termination",
+    "PITracker": "kinoplan.tracking.pi_tracker",
+}
+
+__all__ = sorted(_EXPORTS) + ["__version__"]
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'kinoplan' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return __all__

@@ -1,0 +1,3 @@
+from kinoplan.cli import main
+
+raise SystemExit(main())

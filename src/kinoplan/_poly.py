@@ -1,0 +1,114 @@
+"""Vectorised closed-form polynomial roots used by the kernels (internal).
+
+Everything here works elementwise on arrays of coefficients and loops over nothing.
+Non-real roots come back as the real part of the complex pair (callers evaluate their
+objective at every candidate and keep the best, so a spurious candidate is harmless);
+NaN is never produced for finite input.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["largest_real_cubic_root", "depressed_quartic_candidates", "real_cubic_roots"]
+
+_TWO_PI_3 = 2.0 * np.pi / 3.0
+
+
+def _depressed_cubic_real_roots(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Real roots of ``z^3 + p z + q = 0``, shape (..., 3), sorted descending.
+
+    Three real roots use the trigonometric form; one real root uses Cardano and repeats
+    it in the other slots.
+    """
+    p = np.asarray(p, dtype=np.float64)
+    q = np.asarray(q, dtype=np.float64)
+    disc = q * q / 4.0 + p * p * p / 27.0
+    three = disc < 0.0  # implies p < 0
+    # Trigonometric branch (three real roots).
+    m = 2.0 * np.sqrt(np.where(three, -p / 3.0, 1.0))
+    arg = np.where(three, 3.0 * q / (np.where(three, p, -1.0) * m), 0.0)
+    phi = np.arccos(np.clip(arg, -1.0, 1.0)) / 3.0
+    trig = m[..., None] * np.cos(phi[..., None] - _TWO_PI_3 * np.arange(3))
+    # Cardano branch (one real root).
+    sd = np.sqrt(np.where(three, 0.0, disc))
+    u = np.cbrt(-q / 2.0 + sd)
+    v = np.cbrt(-q / 2.0 - sd)
+    one = (u + v)[..., None] * np.ones(3)
+    roots = np.where(three[..., None], trig, one)
+    return -np.sort(-roots, axis=-1)
+
+
+def real_cubic_roots(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Real root candidates of ``a s^3 + b s^2 + c s + d``, shape (..., 3).
+
+    Degenerate leading coefficients fall back to the quadratic / linear formula; slots
+    without a real root hold a repeat of a real one (or 0 when there is none).
+    """
+    a, b, c, d = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (a, b, c, d)))
+    scale = np.maximum.reduce([np.abs(a), np.abs(b), np.abs(c), np.abs(d)])
+    cubic = np.abs(a) > 1e-12 * scale
+    sa = np.where(cubic, a, 1.0)
+    B, C, D = b / sa, c / sa, d / sa
+    p = C - B * B / 3.0
+    q = 2.0 * B**3 / 27.0 - B * C / 3.0 + D
+    roots3 = _depressed_cubic_real_roots(p, q) - (B / 3.0)[..., None]
+    # Two Newton steps polish the closed form (cancellation in Cardano / arccos).
+    for _ in range(2):
+        f = ((sa[..., None] * roots3 + b[..., None]) * roots3 + c[..., None]) * roots3 + d[..., None]
+        df = (3.0 * sa[..., None] * roots3 + 2.0 * b[..., None]) * roots3 + c[..., None]
+        step = np.where(np.abs(df) > 1e-300, f / np.where(df == 0.0, 1.0, df), 0.0)
+        roots3 = np.where(cubic[..., None], roots3 - step, roots3)
+    # Quadratic / linear fallback.
+    quad = np.abs(b) > 1e-12 * scale
+    disc = np.maximum(c * c - 4.0 * b * d, 0.0)
+    sb = np.where(quad, b, 1.0)
+    r1 = (-c + np.sqrt(disc)) / (2.0 * sb)
+    r2 = (-c - np.sqrt(disc)) / (2.0 * sb)
+    lin = np.where(np.abs(c) > 0.0, -d / np.where(c == 0.0, 1.0, c), 0.0)
+    low = np.where(quad[..., None], np.stack([r1, r2, r2], axis=-1), lin[..., None] * np.ones(3))
+    return np.where(cubic[..., None], roots3, low)
+
+
+def largest_real_cubic_root(b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Largest real root of the monic cubic ``y^3 + b y^2 + c y + d``, Newton-polished.
+
+    Only the largest root is formed (no sort): the ``k = 0`` trigonometric root when there
+    are three real roots, Cardano's root otherwise.
+    """
+    p = c - b * b / 3.0
+    q = 2.0 * b**3 / 27.0 - b * c / 3.0 + d
+    disc = q * q / 4.0 + p * p * p / 27.0
+    three = disc < 0.0
+    m = 2.0 * np.sqrt(np.where(three, -p / 3.0, 0.0))
+    arg = np.clip(3.0 * q / np.where(three, p * m, -1.0), -1.0, 1.0)
+    sd = np.sqrt(np.where(three, 0.0, disc))
+    z = np.where(three, m * np.cos(np.arccos(arg) / 3.0), np.cbrt(-q / 2.0 + sd) + np.cbrt(-q / 2.0 - sd))
+    y = z - b / 3.0
+    f = ((y + b) * y + c) * y + d
+    df = (3.0 * y + 2.0 * b) * y + c
+    return np.where(df > 0.0, y - f / np.where(df > 0.0, df, 1.0), y)
+
+
+def depressed_quartic_candidates(P: np.ndarray, Q: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """Root candidates of ``x^4 + P x^2 + Q x + S = 0`` by Ferrari's method, shape (..., 4).
+
+    Write the quartic as ``(x^2 + y)^2 = (w x - h)^2`` with ``w = sqrt(2y - P)`` and
+    ``h = sign(Q) sqrt(y^2 - S)``, where ``y`` is the largest root of the resolvent cubic
+    ``y^3 - (P/2) y^2 - S y + (P S / 2 - Q^2 / 8) = 0`` (it satisfies ``2y >= P``).
+    Taking ``h`` from ``y^2 - S`` rather than ``Q / (2w)`` keeps the biquadratic case
+    ``Q = 0`` (where ``w`` may vanish) exact. Every real root is among the candidates;
+    each candidate is polished by one Newton step on the quartic.
+    """
+    y = largest_real_cubic_root(-P / 2.0, -S, P * S / 2.0 - Q * Q / 8.0)
+    w = np.sqrt(np.maximum(2.0 * y - P, 0.0))
+    h = np.where(Q < 0.0, -1.0, 1.0) * np.sqrt(np.maximum(y * y - S, 0.0))
+    d1 = np.sqrt(np.maximum(w * w - 4.0 * (y + h), 0.0))  # x^2 - w x + (y + h) = 0
+    d2 = np.sqrt(np.maximum(w * w - 4.0 * (y - h), 0.0))  # x^2 + w x + (y - h) = 0
+    x = np.stack([(w + d1) / 2.0, (w - d1) / 2.0, (-w + d2) / 2.0, (-w - d2) / 2.0], axis=-1)
+    P4, Q4, S4 = P[..., None], Q[..., None], S[..., None]
+    x2 = x * x
+    f = (x2 + P4) * x2 + Q4 * x + S4
+    df = (4.0 * x2 + 2.0 * P4) * x + Q4
+    ok = df != 0.0
+    return np.where(ok, x - f / np.where(ok, df, 1.0), x)

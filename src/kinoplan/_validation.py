@@ -1,0 +1,101 @@
+"""Input conversion and checking for the public boundary (one place for all of it).
+
+Every public function converts its inputs here once; kernels behind it trust their
+arguments. Messages name the argument, what was expected and what arrived.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .errors import InvalidInputError
+
+__all__ = [
+    "as_array",
+    "as_states",
+    "as_vec2",
+    "positive_float",
+    "nonnegative_float",
+    "finite_float",
+    "positive_int",
+    "describe",
+]
+
+
+def describe(value: Any) -> str:
+    """A short description of what arrived, for error messages."""
+    if isinstance(value, np.ndarray):
+        if value.size <= 8:
+            return f"array of shape {value.shape} {np.array2string(value, precision=4)}"
+        return f"array of shape {value.shape}, dtype {value.dtype}"
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def as_array(value: Any, name: str, *, last: int | None = None, finite: bool = True) -> np.ndarray:
+    """``value`` as a float64 array, optionally with a fixed last axis of length ``last``."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name}: expected an array of numbers, got {describe(value)}") from None
+    if last is not None and (arr.ndim == 0 or arr.shape[-1] != last):
+        raise InvalidInputError(f"{name}: expected shape (..., {last}), got {arr.shape}")
+    if finite and not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f"{name}: expected finite values (no NaN or inf), got {describe(arr)}")
+    return arr
+
+
+def as_states(value: Any, name: str) -> np.ndarray:
+    """A batch of states ``[x, y, vx, vy]``: float64 array of shape (..., 4), all finite."""
+    return as_array(value, name, last=4)
+
+
+def as_vec2(value: Any, name: str) -> np.ndarray:
+    """A single 2-vector, e.g. a position or velocity."""
+    arr = as_array(value, name)
+    if arr.shape != (2,):
+        raise InvalidInputError(f"{name}: expected 2 numbers (x, y), got {describe(value)}")
+    return arr
+
+
+def finite_float(value: Any, name: str) -> float:
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name}: expected a finite number, got {describe(value)}") from None
+    if not math.isfinite(out):
+        raise InvalidInputError(f"{name}: expected a finite number, got {out!r}")
+    return out
+
+
+def positive_float(value: Any, name: str, *, allow_inf: bool = False) -> float:
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name}: expected a number > 0, got {describe(value)}") from None
+    if not (out > 0.0) or (math.isinf(out) and not allow_inf):
+        kind = "a number > 0" if allow_inf else "a finite number > 0"
+        raise InvalidInputError(f"{name}: expected {kind}, got {out!r}")
+    return out
+
+
+def nonnegative_float(value: Any, name: str, *, allow_inf: bool = False) -> float:
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name}: expected a number >= 0, got {describe(value)}") from None
+    if not (out >= 0.0) or (math.isinf(out) and not allow_inf):
+        kind = "a number >= 0" if allow_inf else "a finite number >= 0"
+        raise InvalidInputError(f"{name}: expected {kind}, got {out!r}")
+    return out
+
+
+def positive_int(value: Any, name: str, *, minimum: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InvalidInputError(f"{name}: expected an integer >= {minimum}, got {describe(value)}")
+    if value < minimum:
+        raise InvalidInputError(f"{name}: expected an integer >= {minimum}, got {value}")
+    return int(value)

@@ -1,0 +1,1 @@
+"""kinoplan.dynamics."""

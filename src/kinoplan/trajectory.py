@@ -1,0 +1,279 @@
+"""Piecewise-cubic translational trajectories in absolute time.
+
+A :class:`Trajectory` is what the planner returns and the tracker follows: a chain of
+edges, each the optimal double-integrator trajectory between two states (paper eq. for
+the composite state). On every edge the input ``u`` is affine in time, so the position
+is an exact cubic per axis; we store it in the power basis of the edge's local time
+``s = t - knots[k]``::
+
+    p(s) = c0 + c1 s + c2 s^2 + c3 s^3,   v = p',   u = p''
+
+``coeffs`` has shape (n, 2, 4): edge, axis (x, y), power. ``knots`` has shape (n + 1,)
+and holds absolute times; ``t0 = knots[0]`` is the time of the world snapshot the
+trajectory was planned in (or a later time for a re-timed remainder).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ._validation import as_array, as_states, finite_float, nonnegative_float
+from .errors import InvalidInputError
+
+__all__ = ["Trajectory", "hermite_coeffs"]
+
+
+def hermite_coeffs(x0: np.ndarray, x1: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """Cubic coefficients, shape (..., 2, 4), of the unique cubic per axis that leaves
+    state ``x0`` and reaches ``x1`` after ``tau`` seconds.
+
+    For a fixed duration this is the minimum-effort double-integrator trajectory, so with
+    ``tau = tau*`` it is the paper's optimal trajectory (its composite-state equation).
+    ``tau == 0`` gives a constant-velocity stub (``c2 = c3 = 0``). Kernel: no checks.
+    """
+    x0 = np.asarray(x0, dtype=np.float64)
+    x1 = np.asarray(x1, dtype=np.float64)
+    tau = np.asarray(tau, dtype=np.float64)[..., None]
+    p0, v0 = x0[..., :2], x0[..., 2:]
+    p1, v1 = x1[..., :2], x1[..., 2:]
+    shape = np.broadcast_shapes(p0.shape, p1.shape, tau.shape)
+    out = np.zeros(shape + (4,))
+    out[..., 0] = p0
+    out[..., 1] = v0
+    safe = np.where(tau > 0.0, tau, 1.0)
+    dp = p1 - p0
+    out[..., 2] = np.where(tau > 0.0, (3.0 * dp - (2.0 * v0 + v1) * safe) / safe**2, 0.0)
+    out[..., 3] = np.where(tau > 0.0, (-2.0 * dp + (v0 + v1) * safe) / safe**3, 0.0)
+    return out
+
+
+def _poly_eval(c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Evaluate position, velocity and acceleration of cubics ``c`` (..., 2, 4) at ``s``."""
+    s = s[..., None]
+    pos = c[..., 0] + s * (c[..., 1] + s * (c[..., 2] + s * c[..., 3]))
+    vel = c[..., 1] + s * (2.0 * c[..., 2] + 3.0 * s * c[..., 3])
+    acc = 2.0 * c[..., 2] + 6.0 * s * c[..., 3]
+    return pos, vel, acc
+
+
+class Trajectory:
+    """A translational trajectory ``(x, y, vx, vy)(t)`` made of cubic edges.
+
+    Parameters
+    ----------
+    knots : array_like, shape (n + 1,)
+        Absolute times of the edge boundaries [s], non-decreasing.
+    coeffs : array_like, shape (n, 2, 4)
+        Power-basis coefficients of each edge's position in its local time.
+
+    Examples
+    --------
+    >>> import kinoplan as kp
+    >>> traj = kp.Trajectory.from_states([[0, 0, 0, 0], [1, 0, 0, 0]], [0.0, 2.0])
+    >>> traj.duration
+    2.0
+    >>> traj.state([0.0, 1.0, 5.0]).shape
+    (3, 4)
+    >>> traj.state(1.0)
+    array([0.5 , 0.  , 0.75, 0.  ])
+    """
+
+    __slots__ = ("_knots", "_coeffs")
+
+    def __init__(self, knots, coeffs):
+        knots = as_array(knots, "knots")
+        coeffs = as_array(coeffs, "coeffs")
+        if knots.ndim != 1 or knots.size < 2:
+            raise InvalidInputError(f"knots: expected shape (n + 1,) with n >= 1, got {knots.shape}")
+        if coeffs.shape != (knots.size - 1, 2, 4):
+            raise InvalidInputError(
+                f"coeffs: expected shape ({knots.size - 1}, 2, 4) to match {knots.size} knots, got {coeffs.shape}"
+            )
+        if np.any(np.diff(knots) < 0.0):
+            raise InvalidInputError("knots: expected non-decreasing times, got a decrease")
+        self._knots = knots
+        self._coeffs = coeffs
+        self._knots.setflags(write=False)
+        self._coeffs.setflags(write=False)
+
+    # -- construction ------------------------------------------------------------------
+
+    @classmethod
+    def _trusted(cls, knots: np.ndarray, coeffs: np.ndarray) -> Trajectory:
+        """Build without checks (kernels and the planner use this)."""
+        self = object.__new__(cls)
+        self._knots = np.ascontiguousarray(knots, dtype=np.float64)
+        self._coeffs = np.ascontiguousarray(coeffs, dtype=np.float64)
+        self._knots.setflags(write=False)
+        self._coeffs.setflags(write=False)
+        return self
+
+    @classmethod
+    def from_states(cls, states, times) -> Trajectory:
+        """The cubic chain through ``states`` (n + 1, 4) at absolute ``times`` (n + 1,)."""
+        states = as_states(states, "states")
+        times = as_array(times, "times")
+        if states.ndim != 2 or states.shape[0] < 2:
+            raise InvalidInputError(f"states: expected shape (n + 1, 4) with n >= 1, got {states.shape}")
+        if times.shape != (states.shape[0],):
+            raise InvalidInputError(f"times: expected shape ({states.shape[0]},) to match states, got {times.shape}")
+        if np.any(np.diff(times) < 0.0):
+            raise InvalidInputError("times: expected non-decreasing times, got a decrease")
+        coeffs = hermite_coeffs(states[:-1], states[1:], np.diff(times))
+        return cls._trusted(times, coeffs)
+
+    @classmethod
+    def hold(cls, state, t0: float = 0.0, duration: float = 0.0) -> Trajectory:
+        """Constant-velocity motion from ``state`` (at rest if its velocity is zero)."""
+        state = as_states(state, "state")
+        if state.shape != (4,):
+            raise InvalidInputError(f"state: expected shape (4,), got {state.shape}")
+        t0 = finite_float(t0, "t0")
+        duration = nonnegative_float(duration, "duration")
+        c = np.zeros((1, 2, 4))
+        c[0, :, 0] = state[:2]
+        c[0, :, 1] = state[2:]
+        return cls._trusted(np.array([t0, t0 + duration]), c)
+
+    @staticmethod
+    def concatenate(parts: Sequence[Trajectory]) -> Trajectory:
+        """Chain trajectories end to start. Each part must start when the previous ends."""
+        if not parts:
+            raise InvalidInputError("parts: expected at least one trajectory, got none")
+        for a, b in zip(parts[:-1], parts[1:]):
+            if abs(a.t_end - b.t0) > 1e-9 * max(1.0, abs(a.t_end)):
+                raise InvalidInputError(f"parts: expected each part to start when the previous ends, got {a.t_end} then {b.t0}")
+        knots = np.concatenate([parts[0].knots] + [p.knots[1:] for p in parts[1:]])
+        coeffs = np.concatenate([p.coeffs for p in parts])
+        return Trajectory._trusted(knots, coeffs)
+
+    # -- properties --------------------------------------------------------------------
+
+    @property
+    def knots(self) -> np.ndarray:
+        """Absolute edge-boundary times, shape (n + 1,) [s]."""
+        return self._knots
+
+    @property
+    def coeffs(self) -> np.ndarray:
+        """Cubic coefficients per edge and axis, shape (n, 2, 4)."""
+        return self._coeffs
+
+    @property
+    def t0(self) -> float:
+        return float(self._knots[0])
+
+    @property
+    def t_end(self) -> float:
+        return float(self._knots[-1])
+
+    @property
+    def duration(self) -> float:
+        return float(self._knots[-1] - self._knots[0])
+
+    @property
+    def n_edges(self) -> int:
+        return int(self._coeffs.shape[0])
+
+    @property
+    def start(self) -> np.ndarray:
+        return self.state(self.t0)
+
+    @property
+    def end(self) -> np.ndarray:
+        return self.state(self.t_end)
+
+    def __repr__(self) -> str:
+        return f"Trajectory(t0={self.t0:.4g}, duration={self.duration:.4g}, edges={self.n_edges})"
+
+    # -- evaluation --------------------------------------------------------------------
+
+    def _locate(self, t) -> tuple[np.ndarray, np.ndarray]:
+        t = np.clip(np.asarray(t, dtype=np.float64), self._knots[0], self._knots[-1])
+        k = np.searchsorted(self._knots, t, side="right") - 1
+        k = np.clip(k, 0, self.n_edges - 1)
+        return k, t - self._knots[k]
+
+    def state(self, t) -> np.ndarray:
+        """State ``[x, y, vx, vy]`` at absolute times ``t`` (...,) -> (..., 4).
+
+        Times outside ``[t0, t_end]`` are clamped to it.
+        """
+        k, s = self._locate(t)
+        pos, vel, _ = _poly_eval(self._coeffs[k], s)
+        return np.concatenate([pos, vel], axis=-1)
+
+    def control(self, t) -> np.ndarray:
+        """Acceleration input ``u`` at absolute times ``t`` (...,) -> (..., 2), clamped."""
+        k, s = self._locate(t)
+        return _poly_eval(self._coeffs[k], s)[2]
+
+    def sample(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Times at spacing ``dt`` (knots included) and the states there."""
+        dt = nonnegative_float(dt, "dt")
+        if dt == 0.0:
+            raise InvalidInputError("dt: expected a finite number > 0, got 0.0")
+        t = np.union1d(np.arange(self.t0, self.t_end, dt), self._knots)
+        return t, self.state(t)
+
+    # -- exact functionals ---------------------------------------------------------------
+
+    def edge_durations(self) -> np.ndarray:
+        return np.diff(self._knots)
+
+    def cost(self, r: float) -> float:
+        """Exact ``∫(1 + r|u|²) dt`` over the whole trajectory (paper eq. for c(π)).
+
+        ``u`` is affine on each edge, so ``∫|u|²`` is ``h (|u_a|² + u_a·u_b + |u_b|²) / 3``.
+        """
+        h = self.edge_durations()
+        ua = 2.0 * self._coeffs[:, :, 2]
+        ub = ua + 6.0 * self._coeffs[:, :, 3] * h[:, None]
+        effort = h * np.sum(ua * ua + ua * ub + ub * ub, axis=-1) / 3.0
+        return float(np.sum(h) + r * np.sum(effort))
+
+    def max_control(self) -> float:
+        """Exact ``max |u(t)|`` (Euclidean norm): ``u`` is affine per edge, so at an end."""
+        h = self.edge_durations()
+        ua = 2.0 * self._coeffs[:, :, 2]
+        ub = ua + 6.0 * self._coeffs[:, :, 3] * h[:, None]
+        return float(max(np.linalg.norm(ua, axis=-1).max(), np.linalg.norm(ub, axis=-1).max()))
+
+    def max_speed(self) -> float:
+        """Exact ``max |v(t)|``: per edge at an end or where ``v·u = 0`` (a cubic in s)."""
+        from .dynamics.limits import edge_max_speed
+
+        return float(edge_max_speed(self._coeffs, self.edge_durations()).max())
+
+    # -- re-timing -----------------------------------------------------------------------
+
+    def shifted(self, dt: float) -> Trajectory:
+        """The same motion, ``dt`` seconds later."""
+        return Trajectory._trusted(self._knots + finite_float(dt, "dt"), self._coeffs)
+
+    def after(self, t: float) -> Trajectory:
+        """The remainder from absolute time ``t`` (clamped to the trajectory) to the end.
+
+        The edge that contains ``t`` is re-expanded about ``t`` so the remainder is exact.
+        """
+        t = float(np.clip(finite_float(t, "t"), self._knots[0], self._knots[-1]))
+        k = int(np.clip(np.searchsorted(self._knots, t, side="right") - 1, 0, self.n_edges - 1))
+        s = t - self._knots[k]
+        c = self._coeffs[k]
+        # Taylor re-expansion of the cubic about s.
+        first = np.stack(
+            [
+                c[:, 0] + s * (c[:, 1] + s * (c[:, 2] + s * c[:, 3])),
+                c[:, 1] + s * (2.0 * c[:, 2] + 3.0 * s * c[:, 3]),
+                c[:, 2] + 3.0 * s * c[:, 3],
+                c[:, 3],
+            ],
+            axis=-1,
+        )
+        knots = np.concatenate([[t], self._knots[k + 1 :]])
+        coeffs = np.concatenate([first[None], self._coeffs[k + 1 :]])
+        if knots.size == 1:  # t at the very end: a zero-length stub
+            knots = np.array([t, t])
+        return Trajectory._trusted(knots, coeffs)
