@@ -62,16 +62,17 @@ def cost_at(x0: np.ndarray, x1: np.ndarray, tau: np.ndarray, r: float) -> np.nda
     ey = dy - 0.5 * ts * (v0y + v1y)
     dvx, dvy = v1x - v0x, v1y - v0y
     c = ts + r * (12.0 * (ex * ex + ey * ey) / ts**3 + (dvx * dvx + dvy * dvy) / ts)
-    zero = (a == 0.0) & (q == 0.0)
+    zero = (a == 0.0) & (dvx == 0.0) & (dvy == 0.0)
     return np.where(pos, c, np.where(zero & (tau == 0.0), 0.0, np.inf))
 
 
 def solve_tau(x0: np.ndarray, x1: np.ndarray, r: float) -> tuple[np.ndarray, np.ndarray]:
     """Optimal arrival time ``tau*`` and cost ``c(tau*)`` for broadcast pairs (kernel).
 
-    Equal states give ``(0, 0)``. Never NaN for finite input.
+    Equal states give ``(0, 0)`` (also when moving: no motion is needed, although
+    ``c(tau)`` itself grows without bound as ``tau -> 0+``). Never NaN for finite input.
     """
-    _, a, b, q = _invariants(x0, x1)
+    (_, _, v0x, v0y, v1x, v1y), a, b, q = _invariants(x0, x1)
     cand = depressed_quartic_candidates(-4.0 * r * q, 24.0 * r * b, -36.0 * r * a)
     # Rank the candidates with the expanded form (cheap; its cancellation cannot change
     # which root is best by more than rounding), then evaluate the winner in e-form.
@@ -80,7 +81,8 @@ def solve_tau(x0: np.ndarray, x1: np.ndarray, r: float) -> tuple[np.ndarray, np.
     ranked = np.where(cand > 0.0, ranked, np.inf)
     k = np.argmin(ranked, axis=-1)[..., None]
     tau = np.take_along_axis(cand, k, axis=-1)[..., 0]
-    zero = (a == 0.0) & (q == 0.0)
+    # Equal states need no motion: tau* = 0, even when moving (c has no minimum at 0+).
+    zero = (a == 0.0) & (v0x == v1x) & (v0y == v1y)
     tau = np.where(zero, 0.0, tau)
     return tau, cost_at(x0, x1, tau, r)
 
@@ -137,7 +139,7 @@ def solve_pair(x0, x1, r):
     a = dpx * dpx + dpy * dpy
     b = dpx * (v0x + v1x) + dpy * (v0y + v1y)
     q = v0x * v0x + v0y * v0y + v0x * v1x + v0y * v1y + v1x * v1x + v1y * v1y
-    if a == 0.0 and q == 0.0:
+    if a == 0.0 and v0x == v1x and v0y == v1y:
         return 0.0, 0.0
     P = -4.0 * r * q
     Q = 24.0 * r * b
@@ -193,7 +195,7 @@ class DoubleIntegrator:
     >>> round(float(model.arrival_time([2.3, -2.3, 1.0, -1.0], [0, 0, 0, 0])), 8)
     4.84707681
     >>> model.arrival_time([[0, 0, 0, 0], [1, 0, 0, 0]], [0, 0, 0, 0])
-    array([0.        , 1.73205081])
+    array([0.        , 2.05976714])
     """
 
     __slots__ = ("r", "max_speed", "max_accel")

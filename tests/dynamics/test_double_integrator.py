@@ -1,0 +1,211 @@
+"""Double-integrator steering: the paper's table, a dense-search oracle, batching, bad input."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import kinoplan as kp
+from kinoplan.dynamics.double_integrator import cost_at, solve_pair, solve_tau
+
+PAPER_START = [2.3, -2.3, 1.0, -1.0]
+PAPER_GOAL = [0.0, 0.0, 0.0, 0.0]
+
+
+@pytest.mark.parametrize(
+    ("r", "tau", "umax"),
+    [
+        (1.5, 6.9187936337, 1.2253000912634624),
+        (1.0, 6.05276367644, 1.467295152420136),
+        (0.5, 4.84707681233, 1.997746119057331),
+    ],
+)
+def test_paper_translational_table(r, tau, umax):
+    model = kp.DoubleIntegrator(r)
+    assert float(model.arrival_time(PAPER_START, PAPER_GOAL)) == pytest.approx(tau, abs=1e-9)
+    traj = model.steer(PAPER_START, PAPER_GOAL)
+    assert traj.max_control() == pytest.approx(umax, rel=1e-9)
+    np.testing.assert_allclose(traj.end, PAPER_GOAL, atol=1e-9)
+    np.testing.assert_allclose(traj.start, PAPER_START, atol=1e-12)
+
+
+def _dense_oracle(x0, x1, r):
+    """Global minimum of c(tau) by a dense log grid, then golden-section refinement."""
+    taus = np.geomspace(1e-4, 400.0, 40001)
+    c = cost_at(x0[None], x1[None], taus, r)
+    k = int(np.argmin(c))
+    lo, hi = taus[max(k - 1, 0)], taus[min(k + 1, taus.size - 1)]
+    g = (math.sqrt(5) - 1) / 2
+    for _ in range(80):
+        a, b = hi - g * (hi - lo), lo + g * (hi - lo)
+        if cost_at(x0, x1, a, r) < cost_at(x0, x1, b, r):
+            hi = b
+        else:
+            lo = a
+    t = 0.5 * (lo + hi)
+    return t, float(cost_at(x0, x1, t, r))
+
+
+# A discrete {-1, 0, 1} mix next to continuous values hits ties, zeros and symmetric cases.
+# (Magnitudes below 1e-6 are covered by test_equal_and_nearly_coincident_states_never_nan;
+# the dense grid here starts at 1e-4 s.)
+coord = st.one_of(
+    st.sampled_from([-1.0, 0.0, 1.0]), st.floats(-10, 10, allow_nan=False).filter(lambda v: v == 0 or abs(v) > 1e-3)
+)
+state = st.tuples(coord, coord, coord, coord).map(np.array)
+
+
+@settings(max_examples=1500, deadline=None, derandomize=True)
+@given(state, state, st.sampled_from([0.1, 0.5, 1.0, 1.5, 4.0]))
+def test_global_minimum_against_dense_oracle(x0, x1, r):
+    tau, cost = solve_tau(x0, x1, r)
+    assert np.isfinite(tau) and np.isfinite(cost)
+    if np.array_equal(x0, x1):
+        assert tau == 0.0 and cost == 0.0
+        return
+    t_or, c_or = _dense_oracle(x0, x1, r)
+    # Never worse than the best the dense search finds; the minimiser agrees unless c is flat.
+    assert cost <= c_or * (1 + 1e-10) + 1e-12
+    assert cost >= c_or * (1 - 1e-6)
+    # Stationarity: dc/dtau = 0 at an interior optimum.
+    h = 1e-6 * max(tau, 1e-3)
+    slope = (cost_at(x0, x1, tau + h, r) - cost_at(x0, x1, tau - h, r)) / (2 * h)
+    assert abs(slope) < 1e-4 * max(1.0, cost / tau)
+
+
+def test_quartic_with_three_positive_roots_picks_global_minimum():
+    # b > 0 lets the quartic have three positive roots; find such pairs and compare.
+    rng = np.random.default_rng(7)
+    x0 = rng.uniform(-5, 5, (20000, 4))
+    x1 = rng.uniform(-5, 5, (20000, 4))
+    # Parallel velocities (moving through the target region) create two local minima of c.
+    x1[:, 2:] = x0[:, 2:] * rng.uniform(0.5, 3.0, (20000, 1))
+    taus = np.geomspace(1e-3, 200, 4001)
+    c = cost_at(x0[:, None], x1[:, None], taus[None], 0.5)
+    interior_minima = np.sum((c[:, 1:-1] < c[:, :-2]) & (c[:, 1:-1] < c[:, 2:]), axis=1)
+    two = np.flatnonzero(interior_minima >= 2)
+    assert two.size > 10, "the sweep should contain pairs with two local minima"
+    tau, cost = solve_tau(x0[two], x1[two], 0.5)
+    assert np.all(cost <= c[two].min(axis=1) * (1 + 1e-12))
+
+
+def test_equal_and_nearly_coincident_states_never_nan():
+    model = kp.DoubleIntegrator(0.5)
+    x = np.array([1.0, 2.0, 0.0, 0.0])
+    assert model.arrival_time(x, x) == 0.0 and model.cost(x, x) == 0.0
+    for eps in [1e-15, 1e-12, 1e-9, 1e-6]:
+        y = x + [eps, -eps, 0.0, 0.0]
+        tau, cost = model.solve(x, y)
+        assert np.isfinite(tau) and tau > 0 and np.isfinite(cost)
+        a = float(np.sum((y[:2] - x[:2]) ** 2))  # the displacement actually represented
+        assert tau == pytest.approx((36 * 0.5 * a) ** 0.25, rel=1e-9)
+    moving = np.array([0.0, 0.0, 1.0, 0.0])
+    # Same position, different velocity: tau* = 2 sqrt(r q) in closed form.
+    other = np.array([0.0, 0.0, -1.0, 0.5])
+    q = 1.0 + (-1.0) + 1.25
+    assert float(model.arrival_time(moving, other)) == pytest.approx(2 * math.sqrt(0.5 * q), rel=1e-12)
+
+
+@pytest.mark.parametrize("shape0,shape1", [((4,), (4,)), ((5, 4), (4,)), ((3, 1, 4), (1, 6, 4)), ((2, 3, 4), (2, 3, 4))])
+def test_broadcast_shapes_and_batch_equals_loop(shape0, shape1):
+    rng = np.random.default_rng(1)
+    x0 = rng.normal(0, 3, shape0)
+    x1 = rng.normal(0, 3, shape1)
+    model = kp.DoubleIntegrator(0.7)
+    tau = model.arrival_time(x0, x1)
+    cost = model.cost(x0, x1)
+    expected = np.broadcast_shapes(shape0[:-1], shape1[:-1])
+    assert np.shape(tau) == expected and np.shape(cost) == expected
+    b0, b1 = np.broadcast_arrays(x0, x1)
+    for idx in np.ndindex(expected):
+        t1, c1 = model.solve(b0[idx], b1[idx])
+        assert tau[idx] == t1 and cost[idx] == c1
+        tj, cj = solve_pair(b0[idx], b1[idx], 0.7)  # compiled scalar kernel, same maths
+        assert tj == pytest.approx(float(t1), rel=1e-12, abs=1e-14)
+        assert cj == pytest.approx(float(c1), rel=1e-12)
+
+
+def test_scalar_in_scalar_out():
+    model = kp.DoubleIntegrator()
+    assert np.ndim(model.arrival_time(PAPER_START, PAPER_GOAL)) == 0
+
+
+@settings(max_examples=300, deadline=None, derandomize=True)
+@given(state, state, st.sampled_from([0.2, 0.5, 1.5]))
+def test_steer_joins_end_states_and_cost_matches_integral(x0, x1, r):
+    model = kp.DoubleIntegrator(r)
+    traj = model.steer(x0, x1, t0=3.0)
+    assert traj.t0 == 3.0
+    np.testing.assert_allclose(traj.state(traj.t0), x0, atol=1e-9)
+    np.testing.assert_allclose(traj.state(traj.t_end), x1, atol=1e-9 * max(1.0, np.abs(x1).max()))
+    cost = float(model.cost(x0, x1))
+    assert traj.cost(r) == pytest.approx(cost, rel=1e-9, abs=1e-12)
+    if traj.duration > 1e-6:
+        # Trapezoid integral of 1 + r|u|^2 on a dense grid: an independent check of c(pi).
+        t = np.linspace(traj.t0, traj.t_end, 20001)
+        u = traj.control(t)
+        assert np.trapezoid(1 + r * np.sum(u * u, axis=-1), t) == pytest.approx(cost, rel=1e-6)
+        # Derivatives consistent: velocity is the derivative of position, u of velocity.
+        s = traj.state(t)
+        dt = t[1] - t[0]
+        np.testing.assert_allclose(np.gradient(s[:, 0], dt)[5:-5], s[5:-5, 2], atol=1e-5 * (1 + np.abs(s[:, 2]).max()))
+        np.testing.assert_allclose(np.gradient(s[:, 2], dt)[5:-5], u[5:-5, 0], atol=1e-5 * (1 + np.abs(u[:, 0]).max()))
+
+
+def test_hard_limits_are_exact():
+    model = kp.DoubleIntegrator(0.5, max_speed=2.0, max_accel=1.5)
+    rng = np.random.default_rng(3)
+    x0 = rng.uniform(-4, 4, (400, 4))
+    x1 = rng.uniform(-4, 4, (400, 4))
+    x0[:, 2:] *= 0.35  # end speeds inside the limit, so the edge decides
+    x1[:, 2:] *= 0.35
+    ok = model.within_limits(x0, x1)
+    assert 0 < ok.sum() < ok.size
+    for i in range(ok.size):
+        traj = kp.DoubleIntegrator(0.5).steer(x0[i], x1[i])
+        t = np.linspace(traj.t0, traj.t_end, 4001)
+        s = traj.state(t)
+        dense_v = np.linalg.norm(s[:, 2:], axis=-1).max()
+        dense_u = np.linalg.norm(traj.control(t), axis=-1).max()
+        assert traj.max_speed() >= dense_v - 1e-12 and traj.max_speed() <= dense_v + 1e-4
+        assert traj.max_control() == pytest.approx(dense_u, rel=1e-9)
+        assert ok[i] == ((traj.max_speed() <= 2.0 * (1 + 1e-12)) and (traj.max_control() <= 1.5 * (1 + 1e-12)))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"r": 0.0}, "r: expected a finite number > 0"),
+        ({"r": -1.0}, "r: expected"),
+        ({"r": float("nan")}, "r: expected"),
+        ({"r": float("inf")}, "r: expected"),
+        ({"r": "fast"}, "r: expected"),
+        ({"r": 0.5, "max_speed": 0.0}, "max_speed"),
+        ({"r": 0.5, "max_accel": -2.0}, "max_accel"),
+    ],
+)
+def test_bad_model_parameters(kwargs, match):
+    with pytest.raises(kp.InvalidInputError, match=match):
+        kp.DoubleIntegrator(**kwargs)
+
+
+@pytest.mark.parametrize(
+    ("x0", "x1", "match"),
+    [
+        ([0, 0, 0], [0, 0, 0, 0], r"x0: expected shape \(\.\.\., 4\), got \(3,\)"),
+        ([0, 0, 0, 0], [[0, 0, 0, 0, 0]], r"x1: expected shape \(\.\.\., 4\)"),
+        ([0, 0, float("nan"), 0], [0, 0, 0, 0], "x0: expected finite values"),
+        ([0, 0, 0, 0], [0, float("inf"), 0, 0], "x1: expected finite values"),
+        (np.zeros((3, 4)), np.zeros((2, 4)), "expected shapes that broadcast"),
+        ("abcd", [0, 0, 0, 0], "x0: expected an array of numbers"),
+    ],
+)
+def test_bad_states(x0, x1, match):
+    with pytest.raises(kp.InvalidInputError, match=match):
+        kp.DoubleIntegrator(0.5).arrival_time(x0, x1)
+
+
+def test_invalid_input_error_is_value_error():
+    assert issubclass(kp.InvalidInputError, ValueError)

@@ -1,0 +1,84 @@
+"""Trajectory: evaluation, chaining, re-timing, exact functionals."""
+
+import numpy as np
+import pytest
+
+import kinoplan as kp
+
+
+def _chain(seed=0, n=5):
+    rng = np.random.default_rng(seed)
+    states = rng.normal(0, 2, (n + 1, 4))
+    times = np.concatenate([[1.5], 1.5 + np.cumsum(rng.uniform(0.2, 2.0, n))])
+    return states, times, kp.Trajectory.from_states(states, times)
+
+
+def test_from_states_interpolates_exactly_and_is_c1():
+    states, times, traj = _chain()
+    np.testing.assert_allclose(traj.state(times), states, atol=1e-12)
+    eps = 1e-9
+    left = traj.state(times[1:-1] - eps)
+    right = traj.state(times[1:-1] + eps)
+    np.testing.assert_allclose(left, right, atol=1e-7)
+    assert traj.t0 == 1.5 and traj.n_edges == 5
+
+
+@pytest.mark.parametrize("shape", [(), (7,), (3, 4)])
+def test_shapes(shape):
+    _, times, traj = _chain()
+    t = np.full(shape, times[2] + 0.1)
+    assert traj.state(t).shape == shape + (4,)
+    assert traj.control(t).shape == shape + (2,)
+
+
+def test_clamping_outside_the_time_range():
+    states, times, traj = _chain()
+    np.testing.assert_allclose(traj.state(times[0] - 5.0), states[0])
+    np.testing.assert_allclose(traj.state(times[-1] + 5.0), states[-1], atol=1e-12)
+
+
+def test_concatenate_after_and_shift_preserve_motion():
+    _, times, traj = _chain()
+    mid = 0.5 * (times[2] + times[3])
+    rest = traj.after(mid)
+    assert rest.t0 == pytest.approx(mid) and rest.t_end == traj.t_end
+    t = np.linspace(mid, traj.t_end, 333)
+    np.testing.assert_allclose(rest.state(t), traj.state(t), atol=1e-9)
+    head = kp.Trajectory._trusted(traj.knots[:3], traj.coeffs[:2])
+    tail = kp.Trajectory._trusted(traj.knots[2:], traj.coeffs[2:])
+    joined = kp.Trajectory.concatenate([head, tail])
+    np.testing.assert_array_equal(joined.knots, traj.knots)
+    later = traj.shifted(2.0)
+    np.testing.assert_allclose(later.state(t + 2.0), traj.state(t))
+    with pytest.raises(kp.InvalidInputError, match="start when the previous ends"):
+        kp.Trajectory.concatenate([tail, head])
+
+
+def test_cost_is_the_integral():
+    _, _, traj = _chain(3)
+    dense = 0.0
+    for a, b in zip(traj.knots[:-1], traj.knots[1:]):  # u jumps at knots: midpoint rule per edge
+        n = 20000
+        t = a + (np.arange(n) + 0.5) * (b - a) / n
+        u = traj.control(t)
+        dense += np.sum(1 + 0.5 * np.sum(u * u, axis=-1)) * (b - a) / n
+    assert traj.cost(0.5) == pytest.approx(dense, rel=1e-6)
+
+
+def test_hold():
+    h = kp.Trajectory.hold([1.0, 2.0, 0.5, 0.0], t0=2.0, duration=2.0)
+    np.testing.assert_allclose(h.state(3.0), [1.5, 2.0, 0.5, 0.0])
+
+
+@pytest.mark.parametrize(
+    ("knots", "coeffs", "match"),
+    [
+        ([0.0], np.zeros((0, 2, 4)), "knots: expected shape"),
+        ([0.0, 1.0], np.zeros((2, 2, 4)), r"coeffs: expected shape \(1, 2, 4\)"),
+        ([1.0, 0.0], np.zeros((1, 2, 4)), "non-decreasing"),
+        ([0.0, np.nan], np.zeros((1, 2, 4)), "knots: expected finite"),
+    ],
+)
+def test_bad_trajectories(knots, coeffs, match):
+    with pytest.raises(kp.InvalidInputError, match=match):
+        kp.Trajectory(knots, coeffs)
