@@ -1,0 +1,351 @@
+"""Planner benchmark: the paper's performance analysis, re-run on this implementation.
+
+Scenario (the paper's dynamic experiment, randomised and seeded): corner to corner across
+the 18 x 12 m area of play of the 22 x 14 m MSL floor, among 8 robots (radius 0.25 m)
+moving at constant velocities of up to 1.5 m/s. Three of them are placed so that they
+cross the straight line at about the time the direct trajectory would be there, so the
+direct edge is usually blocked and the tree has to do the work.
+
+:func:`run` reproduces the paper's figures "computation time to grow the tree" and
+"solution cost of the tree" (tree sizes 10 ... 1000, direct sampling p in
+{0, 0.1, 0.25, 0.5}), its 100-run box plots of cost with and without direct sampling
+(p = 0 vs p = 0.1), and measures the effect of ``try_direct`` and ``reuse_previous``.
+Times are wall clock on one core, including the Python driver; the growth sweep keeps
+the fastest of two identical runs of each (deterministic) plan.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["GOAL", "START", "run", "scenario"]
+
+START = np.array([-9.0, -6.0, 0.0, 0.0])
+GOAL = np.array([9.0, 6.0, 0.0, 0.0])
+N_OBSTACLES = 8
+OBSTACLE_RADIUS = 0.25
+OBSTACLE_SPEED = 1.5
+N_CROSSING = 3
+
+
+def scenario(seed: int, *, n_obstacles: int = N_OBSTACLES, crossing: int = N_CROSSING, start=START, goal=GOAL):
+    """The benchmark world for ``seed``: ``(world, start, goal)``.
+
+    ``crossing`` of the obstacles are placed to cross the straight line when the direct
+    trajectory passes; the others start uniformly in the area of play.
+    """
+    import kinoplan as kp
+
+    rng = np.random.default_rng(seed)
+    start = np.asarray(start, dtype=float)
+    goal = np.asarray(goal, dtype=float)
+    model = kp.DoubleIntegrator(r=0.5)
+    direct = model.steer(start, goal)
+    obstacles = []
+    while len(obstacles) < n_obstacles:
+        speed = OBSTACLE_SPEED * math.sqrt(rng.random())
+        angle = 2.0 * math.pi * rng.random()
+        v = np.array([speed * math.cos(angle), speed * math.sin(angle)])
+        if len(obstacles) < crossing:
+            # On the straight line, near where the direct trajectory is at that time.
+            t = direct.t0 + direct.duration * rng.uniform(0.2, 0.8)
+            p = direct.state(t)[:2] + rng.normal(0.0, 0.3, 2) - v * t
+        else:
+            p = rng.uniform([-9.0, -6.0], [9.0, 6.0])
+        if min(np.hypot(*(p - start[:2])), np.hypot(*(p - goal[:2]))) < 1.0:
+            continue
+        obstacles.append(kp.MovingCircle(tuple(p), tuple(v), OBSTACLE_RADIUS))
+    return kp.World(obstacles, kp.Field.msl(), robot_radius=0.25), start, goal
+
+
+def _plan(seed: int, config, **kwargs):
+    import kinoplan as kp
+
+    world, start, goal = scenario(seed)
+    return kp.plan(world, start, goal, config, rng=seed, **kwargs)
+
+
+def _first_plan_seconds(cold: bool) -> float:
+    """Wall time of ``import kinoplan`` plus one plan in a fresh process [s]."""
+    code = (
+        "import time; t = time.perf_counter(); "
+        "from kinoplan.experiments.bench_planner import _plan; import kinoplan as kp; "
+        "_plan(0, kp.PlannerConfig(tree_size=75)); print(time.perf_counter() - t)"
+    )
+    env = dict(os.environ)
+    if cold:
+        cache = Path(os.environ.get("TMPDIR", "/tmp")) / f"kinoplan-cold-cache-{os.getpid()}"
+        env["NUMBA_CACHE_DIR"] = str(cache)
+        shutil.rmtree(cache, ignore_errors=True)
+    try:
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    finally:
+        if cold:
+            shutil.rmtree(cache, ignore_errors=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
+    """Run the planner benchmark, write figures (PNG) and numbers (JSON), print a table.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Where ``planner_time.png``, ``planner_cost.png``, ``planner_cost_box.png`` and
+        ``planner.json`` go (created if needed).
+    quick : bool
+        A small version (few sizes and runs) for tests.
+    progress : bool
+        Show a tqdm progress bar.
+
+    Returns
+    -------
+    dict
+        Everything written to ``planner.json``.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from tqdm import tqdm
+
+    import kinoplan as kp
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if quick:
+        sizes, biases, runs, box_sizes, box_runs, replan_runs = [10, 30, 75], [0.0, 0.1], 3, [30, 75], 5, 3
+        repeats = 1
+    else:
+        sizes = [10, 25, 50, 75, 100, 200, 300, 500, 750, 1000]
+        biases, runs = [0.0, 0.1, 0.25, 0.5], 20
+        box_sizes, box_runs, replan_runs = [25, 50, 75, 100, 200], 100, 30
+        repeats = 2
+    base = kp.PlannerConfig(try_direct=False)  # the paper grows the tree to its size
+    _plan(0, dataclasses.replace(base, tree_size=20))  # compile / load before timing,
+    _plan(0, kp.PlannerConfig(tree_size=20))  # including the direct-edge entry point
+
+    total = len(sizes) * len(biases) * runs * repeats + 2 * len(box_sizes) * box_runs + 6 * replan_runs
+    bar = tqdm(total=total, desc="bench planner", disable=not progress, unit="plan")
+    growth = {}
+    for p in biases:
+        rows = []
+        for n in sizes:
+            cfg = dataclasses.replace(base, tree_size=n, goal_bias=p)
+            ms, cost, solved, stale = [], [], 0, 0
+            for seed in range(runs):
+                # The plan is deterministic: repeating it and keeping the fastest run
+                # filters out time stolen by other processes on a shared machine.
+                res = min((_plan(1000 + seed, cfg) for _ in range(repeats)), key=lambda x: x.stats.compute_time_ms)
+                ms.append(res.stats.compute_time_ms)
+                cost.append(res.cost)
+                solved += bool(res)
+                stale += _stale_nodes(res.tree)
+                bar.update(repeats)
+            finite = [c for c in cost if math.isfinite(c)]
+            rows.append(
+                {
+                    "tree_size": n,
+                    "time_ms_median": float(np.median(ms)),
+                    "time_ms_mean": float(np.mean(ms)),
+                    "us_per_node": float(1e3 * np.median(ms) / n),
+                    "cost_median": float(np.median(finite)) if finite else math.inf,
+                    "cost_mean": float(np.mean(finite)) if finite else math.inf,
+                    "solved": solved / runs,
+                    "stale_nodes": stale,
+                }
+            )
+        growth[str(p)] = rows
+
+    box = {}
+    for p in (0.0, 0.1):
+        box[str(p)] = {}
+        for n in box_sizes:
+            cfg = dataclasses.replace(base, tree_size=n, goal_bias=p)
+            costs = []
+            for seed in range(box_runs):
+                costs.append(_plan(5000 + seed, cfg).cost)
+                bar.update()
+            box[str(p)][str(n)] = costs
+
+    # try_direct: the same plans with and without it, in the benchmark scenario (the
+    # direct edge is crossed) and in an open variant with no robot placed on the line.
+    effects = {"try_direct": {}, "reuse_previous": {}}
+    for crossing in (N_CROSSING, 0):
+        for flag in (False, True):
+            cfg = dataclasses.replace(kp.PlannerConfig(), try_direct=flag)
+            ms, cost, used = [], [], 0
+            for seed in range(replan_runs):
+                world, start, goal = scenario(9000 + seed, crossing=crossing)
+                res = kp.plan(world, start, goal, cfg, rng=seed)
+                ms.append(res.stats.compute_time_ms)
+                cost.append(res.cost)
+                used += res.stats.direct
+                bar.update()
+            summary = _summary(ms, cost)
+            summary["direct_used"] = used / replan_runs
+            effects["try_direct"][f"crossing={crossing},{flag}"] = summary
+    # reuse_previous: one first plan, then a replan 1/3 s later (the paper's 3 Hz) from
+    # where the robot then is on it, with and without the previous plan as seed.
+    remainders = []
+    for flag in (False, True):
+        cfg = kp.PlannerConfig(try_direct=False, reuse_previous=flag)
+        ms, cost = [], []
+        for seed in range(replan_runs):
+            world, start, goal = scenario(9000 + seed)
+            first = kp.plan(world, start, goal, cfg, rng=seed)
+            bar.update()
+            if not first:
+                continue
+            t1 = first.trajectory.t0 + 1.0 / 3.0
+            if not flag:
+                remainders.append(first.trajectory.after(t1).cost(cfg.r))
+            res = kp.plan(world, first.trajectory.state(t1), goal, cfg, rng=seed + 1, start_time=t1, previous=first)
+            ms.append(res.stats.compute_time_ms)
+            cost.append(res.cost)
+        effects["reuse_previous"][str(flag)] = _summary(ms, cost)
+    effects["reuse_previous"]["remainder_cost_median"] = float(np.median(remainders)) if remainders else None
+    bar.close()
+
+    first_plan = {}
+    if not quick:
+        first_plan = {"cold_cache_s": _first_plan_seconds(cold=True), "warm_cache_s": _first_plan_seconds(cold=False)}
+
+    data = {
+        "scenario": {
+            "start": START.tolist(),
+            "goal": GOAL.tolist(),
+            "obstacles": N_OBSTACLES,
+            "obstacle_speed_max": OBSTACLE_SPEED,
+            "crossing_the_line": N_CROSSING,
+        },
+        "config": dataclasses.asdict(base),
+        "growth": growth,
+        "box": box,
+        "effects": effects,
+        "first_plan": first_plan,
+        "paper_cpp": {
+            "time_s": {"75": 0.042, "200": 0.29, "500": 1.8, "1000": 7.3},
+            "cost_median": {"75": 16.0, "1000": 15.0},
+        },
+    }
+    (out / "planner.json").write_text(json.dumps(_clean(data), indent=2, allow_nan=False))
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for p, rows in growth.items():
+        ax.plot([r["tree_size"] for r in rows], [r["time_ms_median"] for r in rows], "o-", label=f"p = {p}")
+    ax.set(
+        xlabel="tree size [nodes]", ylabel="computation time [ms] (median)", title="Computation time to grow the tree"
+    )
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "planner_time.png", dpi=120)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for p, rows in growth.items():
+        ax.plot([r["tree_size"] for r in rows], [r["cost_mean"] for r in rows], "o-", label=f"p = {p}")
+    ax.set(xlabel="tree size [nodes]", ylabel="solution cost (mean)", title="Solution cost of the tree")
+    ax.set_xscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "planner_cost.png", dpi=120)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for ax, (p, title) in zip(axes, [("0.0", "without direct sampling"), ("0.1", "direct sampling, p = 0.1")]):
+        data_p = [[c for c in box[p][str(n)] if math.isfinite(c)] for n in box_sizes]
+        ax.boxplot(data_p)
+        ax.set_xticks(range(1, len(box_sizes) + 1), [str(n) for n in box_sizes])
+        ax.set(xlabel="tree size [nodes]", title=f"Solution cost {title}")
+        ax.grid(True, axis="y", alpha=0.3)
+    axes[0].set_ylabel("solution cost")
+    fig.tight_layout()
+    fig.savefig(out / "planner_cost_box.png", dpi=120)
+    plt.close(fig)
+
+    _print_table(growth, box, effects, first_plan)
+    return data
+
+
+def _stale_nodes(tree) -> int:
+    """Nodes whose arrival time or cost disagrees with its parent's plus its edge's (the
+    paper's implementation left 8 to 19 of 1000 after rewiring)."""
+    par = np.maximum(tree.parents, 0)
+    dt = np.abs(tree.arrival_times - (tree.arrival_times[par] + tree.edge_durations))
+    dc = np.abs(tree.costs - (tree.costs[par] + tree.edge_costs))
+    bad = (dt > 1e-9 * np.maximum(1.0, np.abs(tree.arrival_times))) | (dc > 1e-9 * np.maximum(1.0, tree.costs))
+    return int(np.count_nonzero(bad[1:]))
+
+
+def _summary(ms, cost) -> dict:
+    finite = [c for c in cost if math.isfinite(c)]
+    return {
+        "runs": len(ms),
+        "time_ms_median": float(np.median(ms)) if ms else math.nan,
+        "time_ms_mean": float(np.mean(ms)) if ms else math.nan,
+        "cost_median": float(np.median(finite)) if finite else math.inf,
+        "cost_mean": float(np.mean(finite)) if finite else math.inf,
+        "solved": (len(finite) / len(cost)) if cost else 0.0,
+    }
+
+
+def _clean(value):
+    """Plain JSON: numpy scalars to Python, non-finite floats to null."""
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _print_table(growth, box, effects, first_plan) -> None:
+    print("\nkinodynamic RRT*: tree size x time and cost (median over runs)")
+    biases = list(growth)
+    header = f"{'nodes':>6} " + " ".join(f"{'p=' + p + ' ms':>12} {'cost':>7}" for p in biases)
+    print(header)
+    stale = sum(r["stale_nodes"] for rows in growth.values() for r in rows)
+    for i, row in enumerate(growth[biases[0]]):
+        cells = []
+        for p in biases:
+            r = growth[p][i]
+            cells.append(f"{r['time_ms_median']:12.2f} {r['cost_median']:7.2f}")
+        print(f"{row['tree_size']:>6} " + " ".join(cells))
+    print(f"stale arrival times or costs in all those trees: {stale} nodes")
+    print("\nbox plots: median cost, p = 0 vs p = 0.1")
+    for n in box["0.0"]:
+        med = [np.median([c for c in box[p][n] if math.isfinite(c)] or [math.inf]) for p in ("0.0", "0.1")]
+        print(f"{n:>6} {med[0]:8.2f} {med[1]:8.2f}")
+    for name, rows in effects.items():
+        for flag, s in rows.items():
+            if not isinstance(s, dict):
+                print(f"{name} {flag}: {s:.2f}")
+                continue
+            extra = f", direct edge used {s['direct_used']:.2f}" if "direct_used" in s else ""
+            print(
+                f"{name} [{flag}]: time median {s['time_ms_median']:.3f} ms / mean {s['time_ms_mean']:.3f} ms, "
+                f"cost median {s['cost_median']:.3f} / mean {s['cost_mean']:.3f}, solved {s['solved']:.2f}{extra}"
+            )
+    for name, value in first_plan.items():
+        print(f"first plan in a fresh process ({name}): {value:.2f} s")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    run(sys.argv[1] if len(sys.argv) > 1 else "bench-out")

@@ -1,0 +1,903 @@
+r"""Compiled inner loop of the kinodynamic RRT* (paper Algorithm 1, Webb & van den Berg 2013).
+
+Everything here is scalar Python over preallocated numpy arrays, in the subset Numba
+compiles (``kinoplan._jit.njit``); with JIT disabled the very same code runs as plain
+Python. The Python driver (:mod:`kinoplan.planning.rrt_star`) owns the arrays, draws the
+random samples and checks termination between calls of :func:`grow`.
+
+Tree layout (``cap`` slots; the goal lives in the last slot, ``cap - 1``)
+-------------------------------------------------------------------------
+``xs``     float64 (cap, 4)    node states ``[x, y, vx, vy]``
+``xt``     float64 (4, cap)    the same, structure of arrays, for the vectorised bound pass
+``nf``     float64 (4, cap)    rows ``T`` arrival time [s, absolute], ``C`` cost-to-come,
+                               ``TAU`` duration of the edge from the parent [s],
+                               ``EC`` cost of that edge
+``ni``     int64 (3, cap)      rows ``PARENT``, ``CHILD`` (first child), ``SIBLING``
+                               (next sibling); ``-1`` for none
+``ec``     float64 (cap, 2, 4) cubic coefficients of the edge from the parent (local time)
+
+Invariants kept by every operation: ``T[i] = T[parent] + TAU[i]``, ``C[i] = C[parent] +
+EC[i]`` (computed, never accumulated), and every edge is collision-free when driven at
+the times ``[T[parent], T[i]]`` it is stored with.
+
+Lower bound used to skip exact solves
+-------------------------------------
+With ``E = ∫|u|²`` the cost is ``c = τ + r E``. Integrating the dynamics,
+``e = Δp - τ(v0 + v1)/2 = ∫(τ/2 - s) u ds``, so by Cauchy-Schwarz ``|e|² <= τ³ E / 12``.
+The minimum effort for a given ``τ`` is ``|Δv|²/τ + 12|e|²/τ³``. Split ``e`` along and
+across ``Δp`` (``D = |Δp|``, ``b = max(0, v̄·Δp/D)``, ``p = |v̄ × Δp|/D``):
+``|e|² >= (D - bτ)₊² + p²τ²``. Split the time term as ``wτ + (1 - w)τ``. Then
+
+* ``wτ + 12 r (D - bτ)₊²/τ³ >= h`` where ``h`` solves ``(b/w) h + (a/w^{3/2}) h² = D``,
+  ``a = 3/(32 sqrt r)`` (from ``D <= bτ + sqrt(τ³(h - wτ)/(12 r))``, ``τ <= h/w`` and
+  ``max τ³(h - wτ) = 27h⁴/(256 w³)``);
+* ``(1 - w)τ + r(|Δv|² + 12 p²)/τ >= 2 sqrt((1 - w) r (|Δv|² + 12 p²))``.
+
+.. math:: c^* \ge \max_{w \in \{0, 1/4, 1/2, 3/4, 1\}} \left[
+          \frac{2D}{b/w + \sqrt{b^2/w^2 + 4aD/w^{3/2}}}
+          + 2\sqrt{(1 - w)\, r\, (|\Delta v|^2 + 12 p^2)} \right]
+
+It is exact for rest-to-rest moves and within ~6 % of ``c*`` for the median pair of
+sampled states. The vectorised pass (:func:`lower_bounds`) costs ~10 ns per node for
+both directions, against ~100 ns per exact quartic solve (``solve_pair``); at 1000 nodes
+it leaves ~50 exact solves per neighbour query instead of 1000.
+
+Neighbour queries visit nodes in (nearly) rising order of this bound, by a counting sort
+into buckets scaled by the previous query's ``k``-th cost, so they stop soon after the
+``k`` nearest are found.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._jit import njit
+from ..dynamics.double_integrator import solve_pair
+from ..dynamics.limits import edge_within_limits_scalar
+from ..world.collision import edge_first_contact
+
+# nf rows
+T = 0
+C = 1
+TAU = 2
+EC = 3
+# ni rows
+PARENT = 0
+CHILD = 1
+SIBLING = 2
+
+# counters
+N_NODES = 0  # nodes in the tree, goal excluded
+ITER = 1  # iterations done (samples, goal samples, seeds)
+SEED_POS = 2  # next seed to insert
+RAND_POS = 3  # next pre-drawn sample to use
+CHECKS = 4  # edge collision checks
+SOLVES = 5  # exact two-point solves
+REWIRES = 6  # accepted rewires (goal re-parenting included)
+REWIRE_REJECTED = 7  # rewires refused because the shifted subtree would collide
+REJECTED = 8  # samples with no free parent
+GOAL_SAMPLES = 9  # goal samples drawn
+FIRST_SOLUTION = 10  # iteration at which the goal was first reached (-1: not yet)
+LIMIT_REJECTED = 11  # candidate edges refused by the hard limits
+N_COUNTERS = 12
+
+# fp (float parameters)
+FP_R = 0
+FP_MAX_SPEED = 1
+FP_MAX_ACCEL = 2
+FP_K_FACTOR = 3
+N_FP = 4
+
+# return codes of grow()
+CHUNK_DONE = 0
+TREE_FULL = 1
+NEED_SAMPLES = 2
+
+#: Edges shorter than this [s] join (numerically) equal states; they are refused so that
+#: every edge has positive cost and rewiring can never close a cycle.
+MIN_EDGE_DURATION = 1e-9
+
+#: Buckets of the neighbour search (see :func:`nearest`) and their width as a fraction
+#: of the previous query's ``k``-th cost: fine enough that the walk is nearly in sorted
+#: order of the bound, coarse enough that the last bucket (4x the guess) is rarely reached.
+N_BUCKETS = 64
+BUCKETS_PER_GUESS = 16.0
+
+#: Added to denominators of the branch-free bound pass: at ``D = 0`` it turns ``0 / 0``
+#: into 0 (a valid, smaller bound) in compiled and plain Python alike.
+TINY = 1e-300
+
+#: Relative slack on the lower bound before it prunes an exact solve, so that rounding in
+#: the bound never changes which neighbours are found.
+LB_SLACK = 1.0 - 1e-9
+
+
+@njit
+def cost_lower_bound(x0, x1, sqrt_r, a_coef):
+    """Cheap lower bound on ``c*(x0, x1)`` (see the module docstring): the best of the
+    time-weight splits ``w`` in {0, 1/4, 1/2, 3/4, 1}."""
+    dpx = x1[0] - x0[0]
+    dpy = x1[1] - x0[1]
+    dvx = x1[2] - x0[2]
+    dvy = x1[3] - x0[3]
+    q = dvx * dvx + dvy * dvy
+    d2 = dpx * dpx + dpy * dpy
+    if d2 == 0.0:
+        return 2.0 * sqrt_r * math.sqrt(q)
+    d = math.sqrt(d2)
+    vbx = 0.5 * (x0[2] + x1[2])
+    vby = 0.5 * (x0[3] + x1[3])
+    b = (vbx * dpx + vby * dpy) / d
+    if b < 0.0:
+        b = 0.0
+    perp = (vbx * dpy - vby * dpx) / d
+    q += 12.0 * perp * perp
+    s = 2.0 * sqrt_r * math.sqrt(q)
+    best = s
+    for m in range(4):
+        w = 0.25 * (m + 1)
+        bw = b / w
+        aw = a_coef / (w * math.sqrt(w))
+        lb = 2.0 * d / (bw + math.sqrt(bw * bw + 4.0 * aw * d)) + s * math.sqrt(1.0 - w)
+        if lb > best:
+            best = lb
+    return best
+
+
+@njit
+def hermite_into(x0, x1, tau, out):
+    """Write the cubic (2, 4) from ``x0`` to ``x1`` in ``tau`` seconds into ``out``."""
+    for ax in range(2):
+        p0 = x0[ax]
+        v0 = x0[2 + ax]
+        p1 = x1[ax]
+        v1 = x1[2 + ax]
+        out[ax, 0] = p0
+        out[ax, 1] = v0
+        if tau > 0.0:
+            dp = p1 - p0
+            out[ax, 2] = (3.0 * dp - (2.0 * v0 + v1) * tau) / (tau * tau)
+            out[ax, 3] = (-2.0 * dp + (v0 + v1) * tau) / (tau * tau * tau)
+        else:
+            out[ax, 2] = 0.0
+            out[ax, 3] = 0.0
+
+
+@njit
+def _insert_sorted(keys, idx, taus, count, k, key, i, tau):
+    """Insert ``(key, i, tau)`` into the ascending top-``k`` lists; returns the new count."""
+    if count == k and not key < keys[k - 1]:
+        return count
+    j = count if count < k else k - 1
+    while j > 0 and keys[j - 1] > key:
+        keys[j] = keys[j - 1]
+        idx[j] = idx[j - 1]
+        taus[j] = taus[j - 1]
+        j -= 1
+    keys[j] = key
+    idx[j] = i
+    taus[j] = tau
+    return count + 1 if count < k else count
+
+
+@njit
+def lower_bounds(xt, n, x, sqrt_r, a_coef, lb_to, lb_from):
+    """:func:`cost_lower_bound` from every node to ``x`` (``lb_to``) and from ``x`` to every
+    node (``lb_from``), slots ``0..n-1``, in one pass.
+
+    ``xt`` is the structure-of-arrays copy (4, cap) of the node states, so the loop is
+    branch-free and vectorises; both directions share all terms but the along-track
+    speed ``b`` (``v̄`` is symmetric, ``Δp`` flips sign).
+    """
+    X = xt[0]
+    Y = xt[1]
+    VX = xt[2]
+    VY = xt[3]
+    x1 = x[0]
+    y1 = x[1]
+    vx1 = x[2]
+    vy1 = x[3]
+    tsr = 2.0 * sqrt_r
+    # 4 a / w^(3/2) and sqrt(1 - w) for w = 1/4, 1/2, 3/4 (w = 1 has no velocity term).
+    a1 = 4.0 * a_coef / (0.25 * 0.5)
+    a2 = 4.0 * a_coef / (0.5 * math.sqrt(0.5))
+    a3 = 4.0 * a_coef / (0.75 * math.sqrt(0.75))
+    a4 = 4.0 * a_coef
+    s1 = math.sqrt(0.75)
+    s2 = math.sqrt(0.5)
+    s3 = 0.5
+    for i in range(n):
+        dpx = x1 - X[i]
+        dpy = y1 - Y[i]
+        dvx = vx1 - VX[i]
+        dvy = vy1 - VY[i]
+        d = math.sqrt(dpx * dpx + dpy * dpy)
+        inv = 1.0 / (d + TINY)
+        vbx = 0.5 * (VX[i] + vx1)
+        vby = 0.5 * (VY[i] + vy1)
+        bs = (vbx * dpx + vby * dpy) * inv
+        perp = (vbx * dpy - vby * dpx) * inv
+        s = tsr * math.sqrt(dvx * dvx + dvy * dvy + 12.0 * perp * perp)
+        dd = 2.0 * d
+        # node -> x: b = max(bs, 0)
+        b = bs if bs > 0.0 else 0.0
+        best = s
+        bw = 4.0 * b
+        v = dd / (bw + math.sqrt(bw * bw + a1 * d) + TINY) + s * s1
+        best = v if v > best else best
+        bw = 2.0 * b
+        v = dd / (bw + math.sqrt(bw * bw + a2 * d) + TINY) + s * s2
+        best = v if v > best else best
+        bw = b * (4.0 / 3.0)
+        v = dd / (bw + math.sqrt(bw * bw + a3 * d) + TINY) + s * s3
+        best = v if v > best else best
+        v = dd / (b + math.sqrt(b * b + a4 * d) + TINY)
+        best = v if v > best else best
+        lb_to[i] = best
+        # x -> node: b = max(-bs, 0)
+        b = -bs if bs < 0.0 else 0.0
+        best = s
+        bw = 4.0 * b
+        v = dd / (bw + math.sqrt(bw * bw + a1 * d) + TINY) + s * s1
+        best = v if v > best else best
+        bw = 2.0 * b
+        v = dd / (bw + math.sqrt(bw * bw + a2 * d) + TINY) + s * s2
+        best = v if v > best else best
+        bw = b * (4.0 / 3.0)
+        v = dd / (bw + math.sqrt(bw * bw + a3 * d) + TINY) + s * s3
+        best = v if v > best else best
+        v = dd / (b + math.sqrt(b * b + a4 * d) + TINY)
+        best = v if v > best else best
+        lb_from[i] = best
+
+
+@njit
+def nearest(xs, first, n, x, backward, r, k, keys, idx, taus, lb, guess, g, counters, order, bucket):
+    """The ``k`` nodes ``q`` in slots ``first..n-1`` with the smallest ``c*(q, x)``
+    (``backward``: candidate parents of ``x``) or ``c*(x, q)`` (candidate children):
+    exact k-nearest in the cost metric, given the lower bounds ``lb`` of those costs.
+
+    The nodes are counting-sorted into :data:`N_BUCKETS` buckets of the bound, of width
+    ``guess[g] / BUCKETS_PER_GUESS`` (``guess[g]``: the previous query's ``k``-th cost;
+    the last bucket takes the rest), and visited bucket by bucket, so nearly in rising
+    order of the bound. The exact solve runs only where the bound is below the current
+    ``k``-th best, and the walk stops at the first bucket that starts above it. Fills
+    ``keys`` (edge costs, ascending), ``idx``, ``taus`` and returns the count.
+    ``order`` (cap,) and ``bucket`` (N_BUCKETS + 2,) are int64 scratch.
+    """
+    count = 0
+    m = n - first
+    width = guess[g] / BUCKETS_PER_GUESS
+    if not width > 0.0 or m <= k + 1:
+        # Small tree or no guess yet: every node is a candidate anyway.
+        for i in range(first, n):
+            if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
+                continue
+            count = _solve_into(xs, i, x, backward, r, k, keys, idx, taus, count, counters)
+    else:
+        inv = 1.0 / width
+        for b in range(N_BUCKETS + 2):
+            bucket[b] = 0
+        for i in range(first, n):
+            v = lb[i] * inv
+            b = N_BUCKETS if not v < N_BUCKETS else int(v)
+            bucket[b + 1] += 1
+        for b in range(N_BUCKETS + 1):
+            bucket[b + 1] += bucket[b]
+        # bucket[b] is now the start of bucket b; scatter, advancing bucket[b] to its end.
+        for i in range(first, n):
+            v = lb[i] * inv
+            b = N_BUCKETS if not v < N_BUCKETS else int(v)
+            order[bucket[b]] = i
+            bucket[b] += 1
+        start = 0
+        for b in range(N_BUCKETS + 1):
+            if count == k and b * width * LB_SLACK >= keys[k - 1]:
+                break
+            for j in range(start, bucket[b]):
+                i = order[j]
+                if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
+                    continue
+                count = _solve_into(xs, i, x, backward, r, k, keys, idx, taus, count, counters)
+            start = bucket[b]
+    if count == k:
+        guess[g] = keys[k - 1]
+    return count
+
+
+@njit
+def _solve_into(xs, i, x, backward, r, k, keys, idx, taus, count, counters):
+    """Exact ``c*`` between node ``i`` and ``x`` into the top-``k`` lists."""
+    if backward:
+        tau, c = solve_pair(xs[i], x, r)
+    else:
+        tau, c = solve_pair(x, xs[i], r)
+    counters[SOLVES] += 1
+    if tau < MIN_EDGE_DURATION:
+        return count
+    return _insert_sorted(keys, idx, taus, count, k, c, i, tau)
+
+
+@njit
+def edge_is_free(
+    c,
+    t_start,
+    tau,
+    fp,
+    counters,
+    piece_lo,
+    piece_hi,
+    piece_origin,
+    piece_coeffs,
+    piece_radius,
+    piece_growth,
+    piece_owner,
+    field,
+):
+    """Hard limits, then the exact first-contact check of one edge at its real times."""
+    if not edge_within_limits_scalar(c, tau, fp[FP_MAX_SPEED], fp[FP_MAX_ACCEL]):
+        counters[LIMIT_REJECTED] += 1
+        return False
+    counters[CHECKS] += 1
+    hit = edge_first_contact(
+        c, t_start, tau, piece_lo, piece_hi, piece_origin, piece_coeffs, piece_radius, piece_growth, piece_owner, field
+    )
+    return hit == math.inf
+
+
+@njit
+def choose_parent(
+    xs,
+    nf,
+    x,
+    count,
+    keys,
+    idx,
+    taus,
+    bound,
+    fp,
+    counters,
+    cbuf,
+    piece_lo,
+    piece_hi,
+    piece_origin,
+    piece_coeffs,
+    piece_radius,
+    piece_growth,
+    piece_owner,
+    field,
+):
+    """Lazy choose-parent (Algorithm 1, lines 5-8): sort candidates by cost-to-come plus
+    edge cost, check the cheapest first and stop at the first free one.
+
+    Only candidates with total below ``bound`` are tried. Returns the position in the
+    candidate lists of the chosen parent, or -1; ``cbuf`` holds its edge's cubic.
+    """
+    # Re-key by total cost (insertion sort over <= k entries; k is O(log n)).
+    order = np.empty(count, dtype=np.int64)
+    total = np.empty(count)
+    for j in range(count):
+        tj = nf[C, idx[j]] + keys[j]
+        m = j
+        while m > 0 and total[m - 1] > tj:
+            total[m] = total[m - 1]
+            order[m] = order[m - 1]
+            m -= 1
+        total[m] = tj
+        order[m] = j
+    for m in range(count):
+        if not total[m] < bound:
+            break
+        j = order[m]
+        q = idx[j]
+        hermite_into(xs[q], x, taus[j], cbuf)
+        if edge_is_free(
+            cbuf,
+            nf[T, q],
+            taus[j],
+            fp,
+            counters,
+            piece_lo,
+            piece_hi,
+            piece_origin,
+            piece_coeffs,
+            piece_radius,
+            piece_growth,
+            piece_owner,
+            field,
+        ):
+            return j
+    return -1
+
+
+@njit
+def _attach(ni, child, parent):
+    ni[PARENT, child] = parent
+    ni[SIBLING, child] = ni[CHILD, parent]
+    ni[CHILD, parent] = child
+
+
+@njit
+def _detach(ni, child):
+    parent = ni[PARENT, child]
+    if parent < 0:
+        return
+    if ni[CHILD, parent] == child:
+        ni[CHILD, parent] = ni[SIBLING, child]
+    else:
+        m = ni[CHILD, parent]
+        while ni[SIBLING, m] != child:
+            m = ni[SIBLING, m]
+        ni[SIBLING, m] = ni[SIBLING, child]
+    ni[SIBLING, child] = -1
+    ni[PARENT, child] = -1
+
+
+@njit
+def subtree_next(ni, m, top):
+    """Next node after ``m`` in the pre-order walk of the subtree rooted at ``top``, or -1.
+
+    Uses only the first-child / next-sibling / parent arrays (no stack).
+    """
+    c = ni[CHILD, m]
+    if c >= 0:
+        return c
+    while m != top:
+        s = ni[SIBLING, m]
+        if s >= 0:
+            return s
+        m = ni[PARENT, m]
+    return -1
+
+
+@njit
+def set_parent(xs, nf, ni, ec, node, parent, tau, cost, cbuf):
+    """Make ``parent`` the parent of ``node`` through the edge ``cbuf`` and recompute the
+    arrival times and costs of ``node``'s whole subtree from their parents (pre-order)."""
+    _detach(ni, node)
+    _attach(ni, node, parent)
+    nf[TAU, node] = tau
+    nf[EC, node] = cost
+    for ax in range(2):
+        for p in range(4):
+            ec[node, ax, p] = cbuf[ax, p]
+    m = node
+    while m >= 0:
+        par = ni[PARENT, m]
+        nf[T, m] = nf[T, par] + nf[TAU, m]
+        nf[C, m] = nf[C, par] + nf[EC, m]
+        m = subtree_next(ni, m, node)
+
+
+@njit
+def subtree_free_when_shifted(
+    nf,
+    ni,
+    ec,
+    node,
+    t_node,
+    tnew,
+    counters,
+    piece_lo,
+    piece_hi,
+    piece_origin,
+    piece_coeffs,
+    piece_radius,
+    piece_growth,
+    piece_owner,
+    field,
+):
+    """Whether every edge below ``node`` is free when ``node`` arrives at ``t_node``.
+
+    The edges keep their shape (states and durations do not change), only their times
+    shift; each is re-checked at its new start time, computed parent-first in ``tnew``
+    exactly as :func:`set_parent` will recompute it.
+    """
+    tnew[node] = t_node
+    m = subtree_next(ni, node, node)
+    while m >= 0:
+        t0 = tnew[ni[PARENT, m]]
+        counters[CHECKS] += 1
+        hit = edge_first_contact(
+            ec[m],
+            t0,
+            nf[TAU, m],
+            piece_lo,
+            piece_hi,
+            piece_origin,
+            piece_coeffs,
+            piece_radius,
+            piece_growth,
+            piece_owner,
+            field,
+        )
+        if hit < math.inf:
+            return False
+        tnew[m] = t0 + nf[TAU, m]
+        m = subtree_next(ni, m, node)
+    return True
+
+
+@njit
+def connect_goal(
+    xs,
+    xt,
+    nf,
+    ni,
+    ec,
+    goal_slot,
+    fp,
+    counters,
+    k,
+    keys,
+    idx,
+    taus,
+    cbuf,
+    lb,
+    lb2,
+    guess,
+    order,
+    bucket,
+    piece_lo,
+    piece_hi,
+    piece_origin,
+    piece_coeffs,
+    piece_radius,
+    piece_growth,
+    piece_owner,
+    field,
+):
+    """A goal sample ("direct sampling"): give the goal the cheapest free parent among its
+    ``k`` nearest nodes if that beats its current cost. Adds no node."""
+    r = fp[FP_R]
+    sqrt_r = math.sqrt(r)
+    a_coef = 3.0 / (32.0 * sqrt_r)
+    n = counters[N_NODES]
+    goal = xs[goal_slot]
+    lower_bounds(xt, n, goal, sqrt_r, a_coef, lb, lb2)
+    count = nearest(xs, 0, n, goal, True, r, k, keys, idx, taus, lb, guess, 2, counters, order, bucket)
+    j = choose_parent(
+        xs,
+        nf,
+        goal,
+        count,
+        keys,
+        idx,
+        taus,
+        nf[C, goal_slot],
+        fp,
+        counters,
+        cbuf,
+        piece_lo,
+        piece_hi,
+        piece_origin,
+        piece_coeffs,
+        piece_radius,
+        piece_growth,
+        piece_owner,
+        field,
+    )
+    if j >= 0:
+        if ni[PARENT, goal_slot] >= 0:
+            counters[REWIRES] += 1
+        set_parent(xs, nf, ni, ec, goal_slot, idx[j], taus[j], keys[j], cbuf)
+        return True
+    return False
+
+
+@njit
+def insert_state(
+    xs,
+    xt,
+    nf,
+    ni,
+    ec,
+    x,
+    goal_slot,
+    fp,
+    counters,
+    k,
+    keys,
+    idx,
+    taus,
+    cbuf,
+    tnew,
+    lb,
+    lb2,
+    guess,
+    order,
+    bucket,
+    piece_lo,
+    piece_hi,
+    piece_origin,
+    piece_coeffs,
+    piece_radius,
+    piece_growth,
+    piece_owner,
+    field,
+):
+    """One iteration of Algorithm 1 for the state ``x``: choose a parent lazily, add the
+    node, rewire its neighbours and the goal through it (lines 5-16).
+
+    A rewire moves a node's arrival time and with it its whole subtree; the subtree is
+    re-checked at the shifted times first and the rewire is refused if any edge would
+    then collide (counted in ``REWIRE_REJECTED``). Returns whether a node was added.
+    """
+    r = fp[FP_R]
+    sqrt_r = math.sqrt(r)
+    a_coef = 3.0 / (32.0 * sqrt_r)
+    n = counters[N_NODES]
+    lower_bounds(xt, n, x, sqrt_r, a_coef, lb, lb2)
+    count = nearest(xs, 0, n, x, True, r, k, keys, idx, taus, lb, guess, 0, counters, order, bucket)
+    j = choose_parent(
+        xs,
+        nf,
+        x,
+        count,
+        keys,
+        idx,
+        taus,
+        math.inf,
+        fp,
+        counters,
+        cbuf,
+        piece_lo,
+        piece_hi,
+        piece_origin,
+        piece_coeffs,
+        piece_radius,
+        piece_growth,
+        piece_owner,
+        field,
+    )
+    if j < 0:
+        counters[REJECTED] += 1
+        return False
+    new = n
+    for d in range(4):
+        xs[new, d] = x[d]
+        xt[d, new] = x[d]
+    ni[PARENT, new] = -1
+    ni[CHILD, new] = -1
+    ni[SIBLING, new] = -1
+    set_parent(xs, nf, ni, ec, new, idx[j], taus[j], keys[j], cbuf)
+    counters[N_NODES] = n + 1
+    xn = xs[new]
+
+    # Rewire (lines 9-14): neighbours q for which going through `new` is cheaper.
+    count = nearest(xs, 1, n, xn, False, r, k, keys, idx, taus, lb2, guess, 1, counters, order, bucket)
+    for j in range(count):
+        q = idx[j]
+        c_new = nf[C, new] + keys[j]
+        if not c_new < nf[C, q]:
+            continue
+        hermite_into(xn, xs[q], taus[j], cbuf)
+        if not edge_is_free(
+            cbuf,
+            nf[T, new],
+            taus[j],
+            fp,
+            counters,
+            piece_lo,
+            piece_hi,
+            piece_origin,
+            piece_coeffs,
+            piece_radius,
+            piece_growth,
+            piece_owner,
+            field,
+        ):
+            continue
+        if not subtree_free_when_shifted(
+            nf,
+            ni,
+            ec,
+            q,
+            nf[T, new] + taus[j],
+            tnew,
+            counters,
+            piece_lo,
+            piece_hi,
+            piece_origin,
+            piece_coeffs,
+            piece_radius,
+            piece_growth,
+            piece_owner,
+            field,
+        ):
+            counters[REWIRE_REJECTED] += 1
+            continue
+        set_parent(xs, nf, ni, ec, q, new, taus[j], keys[j], cbuf)
+        counters[REWIRES] += 1
+
+    # The goal is always among the rewiring candidates (Algorithm 1, line 9: T ∪ {q_goal}).
+    tau, c = solve_pair(xn, xs[goal_slot], r)
+    counters[SOLVES] += 1
+    if tau >= MIN_EDGE_DURATION and nf[C, new] + c < nf[C, goal_slot]:
+        hermite_into(xn, xs[goal_slot], tau, cbuf)
+        if edge_is_free(
+            cbuf,
+            nf[T, new],
+            tau,
+            fp,
+            counters,
+            piece_lo,
+            piece_hi,
+            piece_origin,
+            piece_coeffs,
+            piece_radius,
+            piece_growth,
+            piece_owner,
+            field,
+        ):
+            if ni[PARENT, goal_slot] >= 0:
+                counters[REWIRES] += 1
+            set_parent(xs, nf, ni, ec, goal_slot, new, tau, c, cbuf)
+    return True
+
+
+@njit
+def grow(
+    xs,
+    xt,
+    nf,
+    ni,
+    ec,
+    fp,
+    tree_size,
+    counters,
+    samples,
+    is_goal,
+    seeds,
+    max_iters,
+    guess,
+    piece_lo,
+    piece_hi,
+    piece_origin,
+    piece_coeffs,
+    piece_radius,
+    piece_growth,
+    piece_owner,
+    field,
+):
+    """Run up to ``max_iters`` iterations of Algorithm 1's loop (lines 3-16).
+
+    Seeds (waypoints of a previous plan) are inserted first, then the pre-drawn
+    ``samples`` (M, 4), each a goal sample where ``is_goal`` is set. Returns
+    ``TREE_FULL`` once the tree holds ``tree_size`` nodes, ``NEED_SAMPLES`` when the
+    samples are used up, ``CHUNK_DONE`` after ``max_iters`` iterations.
+    """
+    goal_slot = xs.shape[0] - 1
+    keys = np.empty(64)
+    idx = np.empty(64, dtype=np.int64)
+    taus = np.empty(64)
+    cbuf = np.empty((2, 4))
+    tnew = np.empty(xs.shape[0])
+    lb = np.empty(xs.shape[0])
+    lb2 = np.empty(xs.shape[0])
+    order = np.empty(xs.shape[0], dtype=np.int64)
+    bucket = np.empty(N_BUCKETS + 2, dtype=np.int64)
+    k_factor = fp[FP_K_FACTOR]
+    done = 0
+    while done < max_iters:
+        n = counters[N_NODES]
+        if n >= tree_size:
+            return TREE_FULL
+        k = math.ceil(k_factor * math.log(n + 1.0))
+        k = max(1, min(k, 64))
+        # One call site per step keeps the compiled code (and the compile time) small.
+        goal_sample = False
+        if counters[SEED_POS] < seeds.shape[0]:
+            x = seeds[counters[SEED_POS]]
+            counters[SEED_POS] += 1
+        else:
+            pos = counters[RAND_POS]
+            if pos >= samples.shape[0]:
+                return NEED_SAMPLES
+            counters[RAND_POS] = pos + 1
+            x = samples[pos]
+            goal_sample = is_goal[pos]
+        if goal_sample:
+            counters[GOAL_SAMPLES] += 1
+            connect_goal(
+                xs,
+                xt,
+                nf,
+                ni,
+                ec,
+                goal_slot,
+                fp,
+                counters,
+                k,
+                keys,
+                idx,
+                taus,
+                cbuf,
+                lb,
+                lb2,
+                guess,
+                order,
+                bucket,
+                piece_lo,
+                piece_hi,
+                piece_origin,
+                piece_coeffs,
+                piece_radius,
+                piece_growth,
+                piece_owner,
+                field,
+            )
+        else:
+            insert_state(
+                xs,
+                xt,
+                nf,
+                ni,
+                ec,
+                x,
+                goal_slot,
+                fp,
+                counters,
+                k,
+                keys,
+                idx,
+                taus,
+                cbuf,
+                tnew,
+                lb,
+                lb2,
+                guess,
+                order,
+                bucket,
+                piece_lo,
+                piece_hi,
+                piece_origin,
+                piece_coeffs,
+                piece_radius,
+                piece_growth,
+                piece_owner,
+                field,
+            )
+        counters[ITER] += 1
+        if counters[FIRST_SOLUTION] < 0 and ni[PARENT, goal_slot] >= 0:
+            counters[FIRST_SOLUTION] = counters[ITER]
+        done += 1
+    if counters[N_NODES] >= tree_size:
+        return TREE_FULL
+    return CHUNK_DONE
+
+
+@njit
+def check_edge(
+    c,
+    t_start,
+    tau,
+    fp,
+    counters,
+    piece_lo,
+    piece_hi,
+    piece_origin,
+    piece_coeffs,
+    piece_radius,
+    piece_growth,
+    piece_owner,
+    field,
+):
+    """:func:`edge_is_free` as an entry point for the driver (direct edge, start check)."""
+    return edge_is_free(
+        c,
+        t_start,
+        tau,
+        fp,
+        counters,
+        piece_lo,
+        piece_hi,
+        piece_origin,
+        piece_coeffs,
+        piece_radius,
+        piece_growth,
+        piece_owner,
+        field,
+    )

@@ -1,0 +1,25 @@
+"""The planner benchmark runs end to end in its quick form and writes what it promises."""
+
+import json
+
+from kinoplan.experiments import bench_planner
+
+
+def test_quick_benchmark_writes_figures_and_json(tmp_path, warm_planner, capsys):
+    data = bench_planner.run(tmp_path, quick=True, progress=False)
+    for name in ("planner_time.png", "planner_cost.png", "planner_cost_box.png", "planner.json"):
+        assert (tmp_path / name).stat().st_size > 0
+    saved = json.loads((tmp_path / "planner.json").read_text())
+    assert set(saved["growth"]) == {"0.0", "0.1"}
+    rows = saved["growth"]["0.1"]
+    assert [r["tree_size"] for r in rows] == [10, 30, 75]
+    assert all(r["time_ms_median"] > 0 for r in rows)
+    assert all(r["stale_nodes"] == 0 for rows in saved["growth"].values() for r in rows)
+    assert set(data["effects"]) == {"try_direct", "reuse_previous"}
+    assert "nodes" in capsys.readouterr().out
+
+
+def test_scenario_is_seeded():
+    a = bench_planner.scenario(3)[0]
+    b = bench_planner.scenario(3)[0]
+    assert a.obstacles == b.obstacles and len(a.obstacles) == 8

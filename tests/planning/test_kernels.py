@@ -1,0 +1,109 @@
+"""The planner's compiled building blocks against brute force."""
+
+import math
+
+import numpy as np
+import pytest
+
+from kinoplan.dynamics.double_integrator import solve_tau
+from kinoplan.planning import _kernels as K
+
+
+def _states(rng, n, scale=5.0, speed=3.0):
+    x = np.empty((n, 4))
+    x[:, :2] = rng.uniform(-scale, scale, (n, 2))
+    x[:, 2:] = rng.uniform(-speed, speed, (n, 2))
+    discrete = rng.random(n) < 0.25
+    x[discrete] = rng.integers(-1, 2, (discrete.sum(), 4))
+    return x
+
+
+@pytest.mark.parametrize("r", [0.1, 0.5, 2.0])
+def test_lower_bound_never_exceeds_the_cost(r):
+    rng = np.random.default_rng(0)
+    x0, x1 = _states(rng, 20000), _states(rng, 20000)
+    _, cost = solve_tau(x0, x1, r)
+    sqrt_r = math.sqrt(r)
+    a = 3.0 / (32.0 * sqrt_r)
+    scalar = np.array([K.cost_lower_bound(p, q, sqrt_r, a) for p, q in zip(x0[:3000], x1[:3000])])
+    assert np.all(scalar <= cost[:3000] * (1 + 1e-9) + 1e-12)
+    # The vectorised pass gives the same bound, in both directions.
+    xt = np.ascontiguousarray(x0.T)
+    to, frm = np.empty(len(x0)), np.empty(len(x0))
+    for q in x1[:50]:
+        K.lower_bounds(xt, len(x0), q, sqrt_r, a, to, frm)
+        _, c_to = solve_tau(x0, q[None], r)
+        _, c_from = solve_tau(q[None], x0, r)
+        assert np.all(to <= c_to * (1 + 1e-9) + 1e-12)
+        assert np.all(frm <= c_from * (1 + 1e-9) + 1e-12)
+    K.lower_bounds(xt, 100, x1[0], sqrt_r, a, to, frm)
+    scalar_to = [K.cost_lower_bound(p, x1[0], sqrt_r, a) for p in x0[:100]]
+    scalar_from = [K.cost_lower_bound(x1[0], p, sqrt_r, a) for p in x0[:100]]
+    np.testing.assert_allclose(to[:100], scalar_to, rtol=1e-12)
+    np.testing.assert_allclose(frm[:100], scalar_from, rtol=1e-12)
+
+
+def test_lower_bound_is_exact_rest_to_rest():
+    x0 = np.array([0.0, 0.0, 0.0, 0.0])
+    x1 = np.array([3.0, 4.0, 0.0, 0.0])
+    r = 0.5
+    _, cost = solve_tau(x0, x1, r)
+    lb = K.cost_lower_bound(x0, x1, math.sqrt(r), 3.0 / (32.0 * math.sqrt(r)))
+    assert lb == pytest.approx(float(cost), rel=1e-12)
+
+
+@pytest.mark.parametrize("backward", [True, False])
+def test_nearest_is_exact_knn(backward):
+    rng = np.random.default_rng(1)
+    r = 0.5
+    sqrt_r, a = math.sqrt(r), 3.0 / (32.0 * math.sqrt(r))
+    xs = _states(rng, 400)
+    xt = np.ascontiguousarray(xs.T)
+    guess = np.zeros(3)
+    counters = np.zeros(K.N_COUNTERS, dtype=np.int64)
+    lb_to, lb_from = np.empty(400), np.empty(400)
+    keys, idx, taus = np.empty(64), np.empty(64, dtype=np.int64), np.empty(64)
+    order, bucket = np.empty(400, dtype=np.int64), np.empty(K.N_BUCKETS + 2, dtype=np.int64)
+    for _ in range(60):
+        x = _states(rng, 1)[0]
+        k = int(rng.integers(1, 30))
+        if rng.random() < 0.3:
+            guess[:] = rng.choice([1e-3, 1.0, 100.0])  # a bad guess only costs time
+        first = int(rng.integers(0, 3))
+        n = int(rng.integers(first + 1, 400))
+        K.lower_bounds(xt, n, x, sqrt_r, a, lb_to, lb_from)
+        if backward:
+            count = K.nearest(xs, first, n, x, True, r, k, keys, idx, taus, lb_to, guess, 0, counters, order, bucket)
+            tau, cost = solve_tau(xs[first:n], x[None], r)
+        else:
+            count = K.nearest(xs, first, n, x, False, r, k, keys, idx, taus, lb_from, guess, 1, counters, order, bucket)
+            tau, cost = solve_tau(x[None], xs[first:n], r)
+        cost = np.where(tau >= K.MIN_EDGE_DURATION, cost, np.inf)
+        want = np.sort(cost)[: min(k, n - first)]
+        assert count == min(k, int(np.isfinite(cost).sum()))
+        np.testing.assert_allclose(keys[:count], want[:count], rtol=1e-12)
+        np.testing.assert_allclose(cost[idx[:count] - first], keys[:count], rtol=1e-12)
+    assert counters[K.SOLVES] < 0.5 * 60 * 200  # the bound skipped most exact solves
+
+
+def test_subtree_walk_and_reparenting():
+    # Tree: 0 -> 1 -> (2, 3), 3 -> 4; 0 -> 5.
+    cap = 8
+    ni = np.full((3, cap), -1, dtype=np.int64)
+    for child, parent in [(1, 0), (2, 1), (3, 1), (4, 3), (5, 0)]:
+        K._attach(ni, child, parent)
+
+    def walk(top):
+        out, m = [], top
+        while m >= 0:
+            out.append(m)
+            m = K.subtree_next(ni, m, top)
+        return out
+
+    assert sorted(walk(0)) == [0, 1, 2, 3, 4, 5]
+    assert sorted(walk(1)) == [1, 2, 3, 4]
+    assert walk(4) == [4]
+    K._detach(ni, 3)
+    K._attach(ni, 3, 5)
+    assert sorted(walk(1)) == [1, 2] and sorted(walk(5)) == [3, 4, 5]
+    assert ni[K.PARENT, 3] == 5
