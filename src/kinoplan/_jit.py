@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import os
 
-__all__ = ["njit", "JIT_ENABLED"]
+__all__ = ["JIT_ENABLED", "njit"]
 
 
 def _identity(*args, **kwargs):
@@ -30,7 +30,7 @@ if os.environ.get("KINOPLAN_DISABLE_JIT", "0") in ("", "0") and os.environ.get("
         pass
     else:
 
-        def njit(*args, **kwargs):  # noqa: F811 - the compiled variant
+        def njit(*args, **kwargs):
             kwargs.setdefault("cache", True)
             kwargs.setdefault("nogil", True)
             kwargs.setdefault("error_model", "numpy")

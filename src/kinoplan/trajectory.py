@@ -80,7 +80,7 @@ class Trajectory:
     array([0.5 , 0.  , 0.75, 0.  ])
     """
 
-    __slots__ = ("_knots", "_coeffs")
+    __slots__ = ("_coeffs", "_knots")
 
     def __init__(self, knots, coeffs):
         knots = as_array(knots, "knots")
@@ -144,7 +144,9 @@ class Trajectory:
             raise InvalidInputError("parts: expected at least one trajectory, got none")
         for a, b in zip(parts[:-1], parts[1:]):
             if abs(a.t_end - b.t0) > 1e-9 * max(1.0, abs(a.t_end)):
-                raise InvalidInputError(f"parts: expected each part to start when the previous ends, got {a.t_end} then {b.t0}")
+                raise InvalidInputError(
+                    f"parts: expected each part to start when the previous ends, got {a.t_end} then {b.t0}"
+                )
         knots = np.concatenate([parts[0].knots] + [p.knots[1:] for p in parts[1:]])
         coeffs = np.concatenate([p.coeffs for p in parts])
         return Trajectory._trusted(knots, coeffs)

@@ -65,7 +65,7 @@ def test_global_minimum_against_dense_oracle(x0, x1, r):
     if np.array_equal(x0, x1):
         assert tau == 0.0 and cost == 0.0
         return
-    t_or, c_or = _dense_oracle(x0, x1, r)
+    _, c_or = _dense_oracle(x0, x1, r)
     # Never worse than the best the dense search finds; the minimiser agrees unless c is flat.
     assert cost <= c_or * (1 + 1e-10) + 1e-12
     assert cost >= c_or * (1 - 1e-6)
@@ -87,7 +87,7 @@ def test_quartic_with_three_positive_roots_picks_global_minimum():
     interior_minima = np.sum((c[:, 1:-1] < c[:, :-2]) & (c[:, 1:-1] < c[:, 2:]), axis=1)
     two = np.flatnonzero(interior_minima >= 2)
     assert two.size > 10, "the sweep should contain pairs with two local minima"
-    tau, cost = solve_tau(x0[two], x1[two], 0.5)
+    _, cost = solve_tau(x0[two], x1[two], 0.5)
     assert np.all(cost <= c[two].min(axis=1) * (1 + 1e-12))
 
 
@@ -108,7 +108,9 @@ def test_equal_and_nearly_coincident_states_never_nan():
     assert float(model.arrival_time(moving, other)) == pytest.approx(2 * math.sqrt(0.5 * q), rel=1e-12)
 
 
-@pytest.mark.parametrize("shape0,shape1", [((4,), (4,)), ((5, 4), (4,)), ((3, 1, 4), (1, 6, 4)), ((2, 3, 4), (2, 3, 4))])
+@pytest.mark.parametrize(
+    "shape0,shape1", [((4,), (4,)), ((5, 4), (4,)), ((3, 1, 4), (1, 6, 4)), ((2, 3, 4), (2, 3, 4))]
+)
 def test_broadcast_shapes_and_batch_equals_loop(shape0, shape1):
     rng = np.random.default_rng(1)
     x0 = rng.normal(0, 3, shape0)

@@ -36,7 +36,7 @@ from ..errors import InvalidInputError
 from ..trajectory import Trajectory, hermite_coeffs
 from .limits import edge_max_control, edge_max_speed
 
-__all__ = ["DoubleIntegrator", "solve_tau", "cost_at", "solve_pair"]
+__all__ = ["DoubleIntegrator", "cost_at", "solve_pair", "solve_tau"]
 
 
 def _invariants(x0: np.ndarray, x1: np.ndarray):
@@ -54,7 +54,7 @@ def _invariants(x0: np.ndarray, x1: np.ndarray):
 def cost_at(x0: np.ndarray, x1: np.ndarray, tau: np.ndarray, r: float) -> np.ndarray:
     """``c(tau)`` for given durations (kernel: broadcasts, no checks); ``inf`` for ``tau <= 0``
     except that a pair of equal states costs 0 at ``tau = 0``."""
-    (dx, dy, v0x, v0y, v1x, v1y), a, _, q = _invariants(x0, x1)
+    (dx, dy, v0x, v0y, v1x, v1y), a, _, _ = _invariants(x0, x1)
     tau = np.asarray(tau, dtype=np.float64)
     pos = tau > 0.0
     ts = np.where(pos, tau, 1.0)
@@ -198,7 +198,7 @@ class DoubleIntegrator:
     array([0.        , 2.05976714])
     """
 
-    __slots__ = ("r", "max_speed", "max_accel")
+    __slots__ = ("max_accel", "max_speed", "r")
 
     def __init__(self, r: float = 0.5, *, max_speed: float = math.inf, max_accel: float = math.inf):
         self.r = positive_float(r, "r")
@@ -224,9 +224,7 @@ class DoubleIntegrator:
         try:
             np.broadcast_shapes(x0.shape, x1.shape)
         except ValueError:
-            raise InvalidInputError(
-                f"x0, x1: expected shapes that broadcast, got {x0.shape} and {x1.shape}"
-            ) from None
+            raise InvalidInputError(f"x0, x1: expected shapes that broadcast, got {x0.shape} and {x1.shape}") from None
         return x0, x1
 
     def solve(self, x0, x1) -> tuple[np.ndarray, np.ndarray]:

@@ -15,8 +15,10 @@ def run(out_dir: str | Path, *, quick: bool = False) -> dict:
     results = {"steering": steering.run(out / "steering")}
     print(f"steering tables and figures -> {out / 'steering'}")
     for row in results["steering"]["translation"]:
-        print(f"  r={row['r']}: tau*={row['arrival_time_s']:.10f} s (paper {row['paper_arrival_time_s']}), "
-              f"max|u|={row['max_u']:.10f} (paper {row['paper_max_u']})")
+        print(
+            f"  r={row['r']}: tau*={row['arrival_time_s']:.10f} s (paper {row['paper_arrival_time_s']}), "
+            f"max|u|={row['max_u']:.10f} (paper {row['paper_max_u']})"
+        )
     for row in results["steering"]["rotation"]:
         print(f"  limits {row['max_rate']}: T={row['arrival_time_s']:.4f} s (paper {row['paper_arrival_time_s']})")
     return results

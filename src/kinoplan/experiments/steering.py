@@ -20,13 +20,16 @@ import numpy as np
 from ..dynamics.double_integrator import DoubleIntegrator
 from ..dynamics.rotation import rotation_profile
 
-__all__ = ["translation_table", "rotation_table", "run", "PAPER_TRANSLATION", "PAPER_ROTATION"]
+__all__ = ["PAPER_ROTATION", "PAPER_TRANSLATION", "rotation_table", "run", "translation_table"]
 
 START = np.array([2.3, -2.3, 1.0, -1.0])
 GOAL = np.zeros(4)
 # The paper's published figures, for side-by-side comparison in reports.
-PAPER_TRANSLATION = {1.5: (6.9187936337, 1.2253000912634624), 1.0: (6.05276367644, 1.467295152420136),
-                     0.5: (4.84707681233, 1.997746119057331)}
+PAPER_TRANSLATION = {
+    1.5: (6.9187936337, 1.2253000912634624),
+    1.0: (6.05276367644, 1.467295152420136),
+    0.5: (4.84707681233, 1.997746119057331),
+}
 PAPER_ROTATION = {0.5: 4.6, 1.0: 2.8, 1.5: 2.089}
 
 
@@ -34,8 +37,16 @@ def translation_table() -> list[dict]:
     rows = []
     for r, (paper_tau, paper_u) in PAPER_TRANSLATION.items():
         traj = DoubleIntegrator(r).steer(START, GOAL)
-        rows.append({"r": r, "arrival_time_s": traj.duration, "max_u": traj.max_control(), "cost": traj.cost(r),
-                     "paper_arrival_time_s": paper_tau, "paper_max_u": paper_u})
+        rows.append(
+            {
+                "r": r,
+                "arrival_time_s": traj.duration,
+                "max_u": traj.max_control(),
+                "cost": traj.cost(r),
+                "paper_arrival_time_s": paper_tau,
+                "paper_max_u": paper_u,
+            }
+        )
     return rows
 
 
@@ -44,8 +55,15 @@ def rotation_table() -> list[dict]:
     for lim, paper_t in PAPER_ROTATION.items():
         prof = rotation_profile(-2.3, 1.0, 0.0, max_rate=lim, max_accel=lim, wrap=False)
         t = np.linspace(0.0, prof.duration, 2001)
-        rows.append({"max_rate": lim, "max_accel": lim, "arrival_time_s": prof.duration,
-                     "max_abs_accel": float(np.abs(prof.accel(t)).max()), "paper_arrival_time_s": paper_t})
+        rows.append(
+            {
+                "max_rate": lim,
+                "max_accel": lim,
+                "arrival_time_s": prof.duration,
+                "max_abs_accel": float(np.abs(prof.accel(t)).max()),
+                "paper_arrival_time_s": paper_t,
+            }
+        )
     return rows
 
 
@@ -86,7 +104,9 @@ def _plots(out: Path) -> list[str]:
     for lim in PAPER_ROTATION:
         prof = rotation_profile(-2.3, 1.0, 0.0, max_rate=lim, max_accel=lim, wrap=False)
         t = np.linspace(0, prof.duration * 1.05, 800)
-        for ax, f, name in zip(axes, (prof.angle, prof.rate, prof.accel), ("angle [rad]", "rate [rad/s]", "accel [rad/s²]")):
+        for ax, f, name in zip(
+            axes, (prof.angle, prof.rate, prof.accel), ("angle [rad]", "rate [rad/s]", "accel [rad/s²]")
+        ):
             ax.plot(t, f(t), label=f"limits {lim}")
             ax.set_ylabel(name)
     axes[0].legend()

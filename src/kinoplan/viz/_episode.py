@@ -110,7 +110,7 @@ class EpisodeView:
             obs_p,
             obs_v,
             radii,
-            float(defaults.robot_radius if robot_radius is None else robot_radius),
+            float(getattr(result, "robot_radius", defaults.robot_radius) if robot_radius is None else robot_radius),
             clearance,
             adopted,
             applied,

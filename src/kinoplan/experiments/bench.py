@@ -1,0 +1,59 @@
+"""``kinoplan bench [suite]``: benchmark suites that print numbers (never pass/fail on time)."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["bench_steering", "run"]
+
+
+def bench_steering(out: Path, *, pairs: int = 100_000, repeats: int = 7) -> dict:
+    """Microseconds per pair of ``DoubleIntegrator.arrival_time`` over random pairs (one core)."""
+    from ..dynamics.double_integrator import DoubleIntegrator
+
+    rng = np.random.default_rng(0)
+    x0 = rng.uniform(-10, 10, (pairs, 4))
+    x1 = rng.uniform(-10, 10, (pairs, 4))
+    model = DoubleIntegrator(0.5)
+    model.arrival_time(x0[:10], x1[:10])
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        model.arrival_time(x0, x1)
+        times.append(time.perf_counter() - t)
+    res = {
+        "pairs": pairs,
+        "us_per_pair_median": float(np.median(times)) / pairs * 1e6,
+        "us_per_pair_min": float(np.min(times)) / pairs * 1e6,
+    }
+    print(
+        f"steering: arrival_time on {pairs} pairs: {res['us_per_pair_median']:.3f} us/pair median "
+        f"({res['us_per_pair_min']:.3f} best of {repeats})"
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "bench_steering.json").write_text(json.dumps(res, indent=2))
+    return res
+
+
+def run(suite: str, out_dir: str | Path, *, quick: bool = False, episodes: int = 20, seed: int = 0) -> dict:
+    out = Path(out_dir)
+    results = {}
+    if suite in ("all", "steering"):
+        results["steering"] = bench_steering(out, pairs=20_000 if quick else 100_000)
+    if suite in ("all", "world"):
+        from . import bench_world
+
+        results["world"] = bench_world.run(out)
+    if suite in ("all", "planner"):
+        from . import bench_planner
+
+        results["planner"] = bench_planner.run(out, quick=quick)
+    if suite in ("all", "online"):
+        from . import bench_online
+
+        results["online"] = bench_online.run(out, episodes=min(episodes, 4) if quick else episodes, seed=seed)
+    return results

@@ -1,0 +1,156 @@
+"""``kinoplan bench online``: the same randomised episodes under several planners.
+
+Each episode is the paper's corner-to-corner crossing among 8 moving robots (up to
+1.5 m/s; crossing, wandering and chasing behaviours), seeded so that every planner meets
+exactly the same obstacles. All planners run behind the same tracker, simulator and
+online loop (sim clock), so the comparison is of the planners alone. Episodes run in a
+process pool on all cores with a progress bar.
+
+Writes ``online.json`` (one row per planner), ``online_episodes.json`` (every episode),
+``online.md`` (a Markdown table) and ``online.png`` (distributions).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["PLANNER_NAMES", "run", "summarise"]
+
+PLANNER_NAMES = ("kinoplan", "static-replan", "direct", "sampling")
+
+
+def _warm() -> None:
+    """Compile the planner once per worker so no episode's plan times include it."""
+    from ..online.planners import KinoplanPlanner, PlanRequest
+    from ..world.world import World
+
+    KinoplanPlanner(rng=0)(
+        PlanRequest(world=World(), start=np.array([-1.0, 0, 0, 0]), start_time=0.0, goal=np.array([1.0, 0, 0, 0]))
+    )
+
+
+def _one(planner: str, seed: int) -> dict:
+    from .episode import episode
+
+    m = episode(seed=seed, planner=planner).metrics
+    return {"planner": planner, "seed": seed, **m}
+
+
+def _median(values) -> float | None:
+    vals = [v for v in values if v is not None]
+    return float(np.median(vals)) if vals else None
+
+
+def summarise(episodes: list[dict], planners=PLANNER_NAMES) -> list[dict]:
+    rows = []
+    for name in planners:
+        eps = [e for e in episodes if e["planner"] == name]
+        if not eps:
+            continue
+        rows.append(
+            {
+                "planner": name,
+                "episodes": len(eps),
+                "success_rate": float(np.mean([e["reached_goal"] and e["collisions"] == 0 for e in eps])),
+                "reached_rate": float(np.mean([e["reached_goal"] for e in eps])),
+                "collision_rate": float(np.mean([e["collisions"] > 0 for e in eps])),
+                "time_to_goal_median": _median([e["time_to_goal"] for e in eps]),
+                "min_clearance_median": _median([e["min_clearance"] for e in eps]),
+                "plan_time_ms_median": _median([e["plan_time_ms"]["median"] for e in eps]),
+                "plan_time_ms_p99_median": _median([e["plan_time_ms"]["p99"] for e in eps]),
+                "brakes_per_episode": float(np.mean([e["fallbacks"]["brake"] for e in eps])),
+            }
+        )
+    return rows
+
+
+def _markdown(rows: list[dict]) -> str:
+    cols = [
+        "planner",
+        "episodes",
+        "success_rate",
+        "collision_rate",
+        "reached_rate",
+        "time_to_goal_median",
+        "min_clearance_median",
+        "plan_time_ms_median",
+        "brakes_per_episode",
+    ]
+    fmt = lambda v: "–" if v is None else (f"{v:.3f}" if isinstance(v, float) else str(v))  # noqa: E731
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    lines += ["| " + " | ".join(fmt(r[c]) for c in cols) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def _plots(episodes: list[dict], rows: list[dict], path: Path) -> None:
+    from ..viz import style
+
+    plt = style.pyplot()
+    names = [r["planner"] for r in rows]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    ttg = [[e["time_to_goal"] for e in episodes if e["planner"] == n and e["time_to_goal"] is not None] for n in names]
+    clr = [[e["min_clearance"] for e in episodes if e["planner"] == n] for n in names]
+    axes[0].boxplot([v or [np.nan] for v in ttg], tick_labels=names)
+    axes[0].set_ylabel("time to goal [s]")
+    axes[1].boxplot(clr, tick_labels=names)
+    axes[1].axhline(0.0, color="red", lw=1)
+    axes[1].set_ylabel("min clearance [m] (< 0: contact)")
+    axes[2].bar(names, [r["collision_rate"] for r in rows], color="#c62828", label="collision rate")
+    axes[2].bar(names, [r["success_rate"] for r in rows], color="#2e7d32", alpha=0.5, label="success rate")
+    axes[2].set_ylim(0, 1)
+    axes[2].legend()
+    for ax in axes:
+        ax.tick_params(axis="x", rotation=20)
+    fig.suptitle(f"Online comparison over {rows[0]['episodes']} episodes (8 moving robots, ≤1.5 m/s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def run(
+    out_dir: str | Path,
+    *,
+    episodes: int = 20,
+    seed: int = 0,
+    planners=PLANNER_NAMES,
+    workers: int | None = None,
+    progress: bool = True,
+    plots: bool = True,
+) -> list[dict]:
+    """Run ``episodes`` seeded episodes per planner; write and return the summary rows."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = [(p, seed + i) for i in range(episodes) for p in planners]
+    workers = workers or os.cpu_count() or 1
+    bar = None
+    if progress:
+        try:
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(jobs), desc="bench online", unit="episode", file=sys.stderr)
+        except ImportError:  # pragma: no cover
+            bar = None
+    results: list[dict] = []
+    with ProcessPoolExecutor(max_workers=workers, initializer=_warm) as pool:
+        futures = [pool.submit(_one, p, s) for p, s in jobs]
+        for fut in as_completed(futures):
+            results.append(fut.result())
+            if bar is not None:
+                bar.update(1)
+    if bar is not None:
+        bar.close()
+    results.sort(key=lambda e: (planners.index(e["planner"]), e["seed"]))
+    rows = summarise(results, planners)
+    (out / "online.json").write_text(json.dumps(rows, indent=2))
+    (out / "online_episodes.json").write_text(json.dumps(results, indent=2))
+    (out / "online.md").write_text(_markdown(rows))
+    if plots:
+        _plots(results, rows, out / "online.png")
+    print(_markdown(rows))
+    return rows

@@ -1,0 +1,67 @@
+"""``kinoplan demo``: the paper's dynamic experiment, with figures and an animation.
+
+The controlled robot crosses the field from one corner to the other among 8 moving
+robots, replanning at 3 Hz and tracking at 60 Hz (paper Table "Experiment Settings"),
+on the deterministic simulated clock. Writes into DIR:
+
+* ``metrics.json``, ``episode.npz`` — the episode's numbers;
+* ``tracking.png`` — planned against realised pose and velocity (paper Fig. "Planned and
+  Realized Trajectory");
+* ``snapshots.png`` — the field every 1.4 s (paper Fig. "Snapshots ... on Gazebo");
+* ``timespace.png`` — the tree and the plan in time-space (paper Fig. "... on RViz");
+* ``episode.gif`` — an animation of the whole episode.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from .episode import _Progress, episode, summary_line, write_outputs
+
+__all__ = ["run"]
+
+
+def run(
+    out_dir: str | Path = "out/demo",
+    *,
+    seed: int = 1,
+    animation: bool = True,
+    max_time: float | None = None,
+    clock: str = "sim",
+) -> dict:
+    from .. import viz
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    sections = {}
+    if max_time is not None:
+        from dataclasses import replace
+
+        from ..online.config import OnlineConfig
+
+        sections["online"] = replace(OnlineConfig(), max_time=max_time)
+    print(f"kinoplan demo: corner-to-corner crossing among 8 moving robots (seed {seed}, {clock} clock)")
+    bar = _Progress(40.0 if max_time is None else max_time, "episode")
+    tick = time.perf_counter()
+    try:
+        result = episode(seed=seed, planner="kinoplan", clock=clock, sections=sections, keep_tree=True, progress=bar)
+    finally:
+        bar.close()
+    print(f"episode simulated in {time.perf_counter() - tick:.1f} s wall time")
+    print(summary_line(result.metrics))
+    files = [write_outputs(result, out)]
+    steps = [
+        ("tracking.png", viz.plot_tracking),
+        ("snapshots.png", viz.plot_snapshots),
+        ("timespace.png", viz.plot_timespace),
+    ]
+    if animation:
+        steps.append(("episode.gif", viz.animate))
+    for name, fn in steps:
+        tick = time.perf_counter()
+        fn(result, out / name)
+        files.append(out / name)
+        print(f"  {name:<14} {time.perf_counter() - tick:5.1f} s")
+    print(f"outputs -> {out}")
+    return {"metrics": result.metrics, "files": [str(f) for f in files]}

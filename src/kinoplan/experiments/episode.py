@@ -1,0 +1,170 @@
+"""One online episode from the command line: ``kinoplan simulate``.
+
+Builds the paper's scenario (corner to corner among moving robots), runs the online loop
+with the chosen planner and clock, and writes ``DIR/metrics.json`` (DESIGN.md) plus a
+compact ``DIR/episode.npz`` log. Settings can come from a TOML file with the sections
+``[planner]``, ``[tracker]``, ``[sim]`` and ``[online]``; each maps onto the dataclass of
+the same name, and unknown keys are refused.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from ..online.config import OnlineConfig
+from ..online.loop import EpisodeResult, run_episode
+from ..online.planners import make_planner
+from ..planning.config import PlannerConfig
+from ..sim import PAPER_GOAL, paper_config, paper_scenario
+from ..sim.config import SimConfig
+from ..tracking.pi_tracker import TrackerConfig
+
+__all__ = ["episode", "load_config", "run_cli", "write_outputs"]
+
+_SECTIONS = {"planner": PlannerConfig, "tracker": TrackerConfig, "sim": SimConfig, "online": OnlineConfig}
+
+
+def _from_table(cls, table: dict, section: str):
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(table) - names)
+    if unknown:
+        raise InvalidInputError(f"[{section}]: unknown keys {unknown}; expected some of {sorted(names)}")
+    values = {k: tuple(v) if isinstance(v, list) else v for k, v in table.items()}
+    return cls(**values)
+
+
+def load_config(path: str | Path | None) -> dict:
+    """Read a TOML file into ``{"planner": PlannerConfig, "tracker": ..., "sim": ..., "online": ...}``
+    (absent sections are absent from the dict)."""
+    if path is None:
+        return {}
+    try:
+        data = tomllib.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise InvalidInputError(f"--config: expected a TOML file, got a missing path {str(path)!r}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InvalidInputError(f"--config: expected valid TOML, got an error: {exc}") from None
+    unknown = sorted(set(data) - set(_SECTIONS))
+    if unknown:
+        raise InvalidInputError(f"--config: unknown sections {unknown}; expected some of {sorted(_SECTIONS)}")
+    return {name: _from_table(_SECTIONS[name], data[name], name) for name in data}
+
+
+def episode(
+    *,
+    seed: int = 0,
+    planner: str = "kinoplan",
+    n_obstacles: int = 8,
+    obstacle_speed: float = 1.5,
+    tree_size: int | None = None,
+    clock: str = "sim",
+    sections: dict | None = None,
+    keep_tree: bool = False,
+    progress=None,
+) -> EpisodeResult:
+    """Run the paper's scenario once and return the :class:`EpisodeResult`."""
+    sections = dict(sections or {})
+    planner_cfg = sections.get("planner", PlannerConfig())
+    if tree_size is not None:
+        planner_cfg = dataclasses.replace(planner_cfg, tree_size=tree_size)
+    online = sections.get("online", OnlineConfig())
+    online = dataclasses.replace(
+        online, clock=clock, planner=planner_cfg, tracker=sections.get("tracker", online.tracker)
+    )
+    sim_cfg = sections.get("sim") or paper_config()
+    sim_cfg = dataclasses.replace(sim_cfg, n_obstacles=n_obstacles, obstacle_max_speed=obstacle_speed)
+    # Independent streams: the obstacles' placement and motion depend on the seed alone,
+    # so every planner meets the same episode for the same seed.
+    sim_seed, planner_seed = np.random.SeedSequence(seed).spawn(2)
+    sim = paper_scenario(np.random.default_rng(sim_seed), config=sim_cfg)
+    kwargs = {"keep_tree": True} if keep_tree and planner in ("kinoplan", "static-replan") else {}
+    backend = make_planner(planner, planner_cfg, np.random.default_rng(planner_seed), **kwargs)
+    goal_pose = np.array([PAPER_GOAL[0], PAPER_GOAL[1], 0.0])
+    return run_episode(sim, goal_pose, backend, online, progress=progress)
+
+
+def write_outputs(result: EpisodeResult, out: Path) -> Path:
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "metrics.json"
+    path.write_text(json.dumps(result.metrics, indent=2))
+    np.savez_compressed(
+        out / "episode.npz",
+        t=result.t,
+        pose=result.pose,
+        velocity=result.velocity,
+        ref_pose=result.ref_pose,
+        ref_velocity=result.ref_velocity,
+        command=result.command,
+        lateness_ms=result.lateness_ms,
+    )
+    return path
+
+
+class _Progress:
+    """A one-line terminal progress bar over simulated time (tqdm when available)."""
+
+    def __init__(self, total: float, label: str):
+        try:
+            from tqdm import tqdm
+        except ImportError:  # pragma: no cover - tqdm comes with the plots extra
+            self._bar = None
+        else:
+            self._bar = tqdm(
+                total=round(total, 1),
+                desc=label,
+                unit="sim-s",
+                leave=False,
+                file=sys.stderr,
+                bar_format="{desc}: {n:.1f}/{total:.0f} sim-s |{bar}| {elapsed}",
+            )
+        self._last = 0.0
+
+    def __call__(self, t: float) -> None:
+        if self._bar is not None and t - self._last >= 0.1:
+            self._bar.update(round(t - self._last, 1))
+            self._last = round(t, 1)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+
+def summary_line(m: dict) -> str:
+    ttg = "n/a" if m["time_to_goal"] is None else f"{m['time_to_goal']:.2f} s"
+    return (
+        f"reached_goal={m['reached_goal']} time_to_goal={ttg} collisions={m['collisions']} "
+        f"min_clearance={m['min_clearance']:.3f} m replans={m['replans']} "
+        f"plan_time_ms median={m['plan_time_ms']['median']:.2f} p99={m['plan_time_ms']['p99']:.2f} "
+        f"control_lateness_ms median={m['control_lateness_ms']['median']:.2f} "
+        f"p99={m['control_lateness_ms']['p99']:.2f}"
+    )
+
+
+def run_cli(args) -> dict:
+    sections = load_config(args.config)
+    online = sections.get("online", OnlineConfig())
+    bar = _Progress(online.max_time, f"simulate ({args.planner}, {args.clock} clock)")
+    try:
+        result = episode(
+            seed=args.seed,
+            planner=args.planner,
+            n_obstacles=args.obstacles,
+            obstacle_speed=args.obstacle_speed,
+            tree_size=args.tree_size,
+            clock=args.clock,
+            sections=sections,
+            progress=bar,
+        )
+    finally:
+        bar.close()
+    path = write_outputs(result, args.out)
+    print(summary_line(result.metrics))
+    print(f"metrics -> {path}")
+    return result.metrics

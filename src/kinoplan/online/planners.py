@@ -1,0 +1,171 @@
+"""Planner back ends for the online loop: one small protocol, several implementations.
+
+Every back end answers a :class:`PlanRequest` (a world snapshot whose ``t = 0`` is the
+snapshot time, the state the robot will be in at ``start_time``, the goal, the previous
+plan) with a :class:`PlanReply`. The online loop, tracker and simulator are the same
+for all of them, so comparisons (``kinoplan bench online``) measure the planner alone.
+
+* ``kinoplan``: time-space kinodynamic RRT* (paper Algorithm 1 and beyond).
+* ``static-replan``: the same RRT*, but obstacles frozen at their current positions and
+  replanned every cycle, as the earlier works the paper cites did.
+* ``direct``: the optimal steering trajectory straight to the goal, no obstacles.
+* ``sampling``: see :mod:`kinoplan.online.sampling`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from ..dynamics.double_integrator import DoubleIntegrator
+from ..planning.config import PlannerConfig
+from ..trajectory import Trajectory
+from ..world.obstacles import MovingCircle
+from ..world.world import World
+
+__all__ = [
+    "PLANNERS",
+    "DirectPlanner",
+    "KinoplanPlanner",
+    "PlanReply",
+    "PlanRequest",
+    "Planner",
+    "StaticReplanPlanner",
+    "make_planner",
+]
+
+
+@dataclass(frozen=True)
+class PlanRequest:
+    """What a planner is asked, in the snapshot's time frame (``t = 0`` at the snapshot).
+
+    ``budget`` is a wall-clock allowance [s] or ``None`` (stop by tree size only, as the
+    deterministic sim clock requires).
+    """
+
+    world: World
+    start: np.ndarray
+    start_time: float
+    goal: np.ndarray
+    previous: Trajectory | None = None
+    budget: float | None = None
+
+
+@dataclass(frozen=True)
+class PlanReply:
+    """A planner's answer. ``trajectory`` starts at ``request.start_time`` (snapshot frame)
+    when ``solved``; ``fallback`` may carry a safe motion when not (e.g. braking)."""
+
+    solved: bool
+    status: str
+    trajectory: Trajectory | None
+    compute_ms: float
+    cost: float = float("nan")
+    fallback: Trajectory | None = None
+    tree: Any = None
+
+
+class Planner(Protocol):
+    name: str
+
+    def __call__(self, request: PlanRequest) -> PlanReply: ...
+
+
+class KinoplanPlanner:
+    """Time-space kinodynamic RRT* (:func:`kinoplan.plan`) with a persistent seeded rng."""
+
+    name = "kinoplan"
+
+    def __init__(self, config: PlannerConfig | None = None, rng=None, *, keep_tree: bool = False):
+        self.config = config or PlannerConfig()
+        self.rng = np.random.default_rng(rng)
+        self.keep_tree = keep_tree
+
+    def _world(self, request: PlanRequest) -> World:
+        return request.world
+
+    def __call__(self, request: PlanRequest) -> PlanReply:
+        from ..planning.rrt_star import plan
+        from ..planning.termination import Termination
+
+        termination = None if request.budget is None else Termination.time(request.budget)
+        t = time.perf_counter()
+        result = plan(
+            self._world(request),
+            request.start,
+            request.goal,
+            config=self.config,
+            rng=self.rng,
+            start_time=request.start_time,
+            termination=termination,
+            previous=request.previous,
+        )
+        ms = (time.perf_counter() - t) * 1e3
+        return PlanReply(
+            solved=bool(result),
+            status=result.status.name,
+            trajectory=result.trajectory if result else None,
+            compute_ms=ms,
+            cost=float(result.cost) if result else float("nan"),
+            fallback=getattr(result, "braking", None),
+            tree=result.tree if self.keep_tree else None,
+        )
+
+
+class StaticReplanPlanner(KinoplanPlanner):
+    """The same RRT*, blind to motion: obstacles frozen where they are at the snapshot."""
+
+    name = "static-replan"
+
+    def _world(self, request: PlanRequest) -> World:
+        world = request.world
+        frozen = [
+            MovingCircle(position=p, velocity=(0.0, 0.0), radius=r)
+            for p, r in zip(world.obstacle_positions(0.0), world.obstacle_radii(0.0))
+        ]
+        return world.with_obstacles(frozen)
+
+
+class DirectPlanner:
+    """No planning: the optimal double-integrator edge straight to the goal, every cycle."""
+
+    name = "direct"
+
+    def __init__(self, config: PlannerConfig | None = None, rng=None):
+        self.model = DoubleIntegrator((config or PlannerConfig()).r)
+
+    def __call__(self, request: PlanRequest) -> PlanReply:
+        t = time.perf_counter()
+        traj = self.model.steer(request.start, request.goal, t0=request.start_time)
+        if traj.duration == 0.0:
+            traj = Trajectory.hold(request.goal, t0=request.start_time)
+        ms = (time.perf_counter() - t) * 1e3
+        return PlanReply(solved=True, status="SOLVED", trajectory=traj, compute_ms=ms, cost=traj.cost(self.model.r))
+
+
+def _sampling(config=None, rng=None):
+    from .sampling import SamplingPlanner
+
+    return SamplingPlanner(config, rng)
+
+
+PLANNERS = {
+    "kinoplan": KinoplanPlanner,
+    "static-replan": StaticReplanPlanner,
+    "direct": DirectPlanner,
+    "sampling": _sampling,
+}
+
+
+def make_planner(name: str, config: PlannerConfig | None = None, rng=None, **kwargs) -> Planner:
+    """A planner back end by name (``kinoplan``, ``static-replan``, ``direct``, ``sampling``)."""
+    from ..errors import InvalidInputError
+
+    try:
+        factory = PLANNERS[name]
+    except KeyError:
+        raise InvalidInputError(f"planner: expected one of {sorted(PLANNERS)}, got {name!r}") from None
+    return factory(config, rng, **kwargs)
