@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["largest_real_cubic_root", "depressed_quartic_candidates", "real_cubic_roots"]
+__all__ = ["depressed_quartic_candidates", "largest_real_cubic_root", "real_cubic_roots"]
 
 _TWO_PI_3 = 2.0 * np.pi / 3.0
 

@@ -17,11 +17,11 @@ __all__ = [
     "as_array",
     "as_states",
     "as_vec2",
-    "positive_float",
-    "nonnegative_float",
-    "finite_float",
-    "positive_int",
     "describe",
+    "finite_float",
+    "nonnegative_float",
+    "positive_float",
+    "positive_int",
 ]
 
 
