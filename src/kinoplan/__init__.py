@@ -28,6 +28,16 @@ _EXPORTS = {
     "PlanStatus": "kinoplan.planning.result",
     "Termination": "kinoplan.planning.termination",
     "PITracker": "kinoplan.tracking.pi_tracker",
+    "TrackerConfig": "kinoplan.tracking.pi_tracker",
+    "PoseReference": "kinoplan.tracking.reference",
+    "braking_trajectory": "kinoplan.dynamics.braking",
+    "PlanTree": "kinoplan.planning.result",
+    "Simulator": "kinoplan.sim.simulator",
+    "SimConfig": "kinoplan.sim.config",
+    "paper_scenario": "kinoplan.sim.scenarios",
+    "OnlineConfig": "kinoplan.online.config",
+    "run_episode": "kinoplan.online.loop",
+    "make_planner": "kinoplan.online.planners",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

@@ -243,6 +243,8 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
     fig, ax = plt.subplots(figsize=(6, 4))
     for p, rows in growth.items():
         ax.plot([r["tree_size"] for r in rows], [r["time_ms_median"] for r in rows], "o-", label=f"p = {p}")
+    cpp = data["paper_cpp"]["time_s"]
+    ax.plot([int(n) for n in cpp], [1e3 * v for v in cpp.values()], "kx--", label="original C++ (p = 0.1)")
     ax.set(
         xlabel="tree size [nodes]", ylabel="computation time [ms] (median)", title="Computation time to grow the tree"
     )

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import sys
 import tomllib
 from pathlib import Path
@@ -67,9 +68,14 @@ def episode(
     clock: str = "sim",
     sections: dict | None = None,
     keep_tree: bool = False,
+    goal_heading: float = math.pi / 2,
     progress=None,
 ) -> EpisodeResult:
-    """Run the paper's scenario once and return the :class:`EpisodeResult`."""
+    """Run the paper's scenario once and return the :class:`EpisodeResult`.
+
+    The robot starts facing +x and should arrive facing +y (``goal_heading``), so the
+    heading profile, synchronised with the translation, is exercised too.
+    """
     sections = dict(sections or {})
     planner_cfg = sections.get("planner", PlannerConfig())
     if tree_size is not None:
@@ -86,7 +92,7 @@ def episode(
     sim = paper_scenario(np.random.default_rng(sim_seed), config=sim_cfg)
     kwargs = {"keep_tree": True} if keep_tree and planner in ("kinoplan", "static-replan") else {}
     backend = make_planner(planner, planner_cfg, np.random.default_rng(planner_seed), **kwargs)
-    goal_pose = np.array([PAPER_GOAL[0], PAPER_GOAL[1], 0.0])
+    goal_pose = np.array([PAPER_GOAL[0], PAPER_GOAL[1], goal_heading])
     return run_episode(sim, goal_pose, backend, online, progress=progress)
 
 

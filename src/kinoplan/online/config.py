@@ -46,6 +46,11 @@ class OnlineConfig:
         Each plan starts from the state the current reference predicts for that moment,
         so consecutive plans join smoothly. 0.1 s covers the planner's compute time with
         margin (median a few ms) and stays well inside the 1/3 s plan period.
+    planner_process : bool
+        With the wall clock, run the planner in its own process (default), so that it
+        can never hold the control loop's interpreter lock; ``False`` runs it in a thread
+        of the control process (its compiled loop releases the GIL, its Python glue does
+        not).
     max_late : float
         A plan that arrives (wall clock) more than this after its effect time is stale
         and dropped [s]; the robot keeps its last safe reference.
@@ -88,6 +93,7 @@ class OnlineConfig:
     clock: str = "sim"
     plan_latency: float = 0.1
     max_late: float = 0.1
+    planner_process: bool = True
     deviation_replan: float = 0.5
     horizon_check: float = 1.5
     brake_decel: float = 3.0

@@ -219,6 +219,8 @@ def run_episode(
             f"of f_control, got {config.f_control:g} Hz"
         )
     cycle = _Cycle(planner, config, goal_pose, keep_obstacles=True)
+    if hasattr(planner, "warmup") and not (config.clock == "wall" and config.planner_process):
+        planner.warmup()  # load compiled kernels before the clock starts (the worker does its own)
     tracker = PITracker(config.tracker)
     runner = _WallRunner if config.clock == "wall" else _SimRunner
     return runner(sim, cycle, tracker, config, progress).run()
@@ -339,6 +341,19 @@ class _WallRunner(_Runner):
     """Real time: control at ``f_control`` on the wall clock, planner in its own thread."""
 
     def run(self) -> EpisodeResult:
+        if not self.config.planner_process:
+            return self._run()
+        from .worker import ProcessPlanner
+
+        inner = self.cycle.planner
+        with ProcessPlanner(inner) as remote:
+            self.cycle.planner = remote
+            try:
+                return self._run()
+            finally:
+                self.cycle.planner = inner
+
+    def _run(self) -> EpisodeResult:
         cfg = self.config
         lock = threading.Lock()
         stop = threading.Event()

@@ -87,6 +87,15 @@ class KinoplanPlanner:
     def _world(self, request: PlanRequest) -> World:
         return request.world
 
+    def warmup(self) -> None:
+        """Load (or compile) the planner's compiled kernels now, not in the first cycle:
+        loading holds the GIL for ~0.2 s (~10 s to compile on a cold cache)."""
+        from ..planning.rrt_star import plan
+
+        world = World(obstacles=[MovingCircle(position=(0.0, 0.0), velocity=(0.5, 0.0), radius=0.5)])
+        for start in ([-2.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]):  # a solved and an invalid start
+            plan(world, start, [2.0, 0.5, 0.0, 0.0], config=self.config, rng=0)
+
     def __call__(self, request: PlanRequest) -> PlanReply:
         from ..planning.rrt_star import plan
         from ..planning.termination import Termination
