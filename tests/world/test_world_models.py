@@ -124,6 +124,7 @@ _TRAJ = kp.Trajectory.hold([0.0, 0.0, 0.0, 0.0], duration=1.0)
         (lambda: kp.MovingCircle((0.0, 0.0), (1.0,)), "velocity"),
         (lambda: kp.MovingCircle((0.0, 0.0), (math.inf, 0.0)), "velocity"),
         (lambda: kp.MovingCircle((0.0, 0.0), radius_growth=-1.0), "radius_growth"),
+        (lambda: kp.MovingCircle((0.0, 0.0), radius_growth=0.1, growth_limit=-0.5), "growth_limit"),
         (lambda: kp.TrajectoryObstacle("not a trajectory", 0.2), "trajectory"),
         (lambda: kp.TrajectoryObstacle(_TRAJ, -0.2), "radius"),
         (lambda: kp.Field(length=-1.0), "length"),
@@ -184,3 +185,19 @@ def test_custom_model_pieces_are_checked(model):
     assert isinstance(model, ObstacleModel)
     with pytest.raises(kp.InvalidInputError, match=r"^obstacles\[0\]\.motion_pieces\(\)"):
         kp.World([model])
+
+
+def test_growth_stops_at_its_limit():
+    ob = kp.MovingCircle((0.0, 0.0), (1.0, 0.0), 0.25, radius_growth=0.2, growth_limit=0.3)
+    np.testing.assert_allclose(ob.radius_at([-1.0, 0.0, 1.0, 1.5, 10.0]), [0.25, 0.25, 0.45, 0.55, 0.55])
+    pieces = ob.motion_pieces()
+    # Split at t = 0 and at t_cap = 1.5 s; the radius is affine (and continuous) across them.
+    np.testing.assert_allclose(pieces.lo, [-np.inf, 0.0, 1.5])
+    np.testing.assert_allclose(pieces.growth, [0.0, 0.2, 0.0])
+    # The robot waits 0.9 m beside the obstacle's path as it passes at t = 5 s: clear with the cap
+    # (0.25 + 0.3 + 0.25 = 0.8 m < 0.9 m), in contact without it (0.25 + 1.0 + 0.25 = 1.5 m).
+    world_cap = kp.World([ob], None, robot_radius=0.25)
+    world_free = kp.World([kp.MovingCircle((0.0, 0.0), (1.0, 0.0), 0.25, radius_growth=0.2)], None, robot_radius=0.25)
+    edge = kp.Trajectory.from_states([[5.0, 0.9, 0.0, 0.0], [5.0, 0.9, 0.0, 0.0]], [4.0, 6.0])
+    assert np.isinf(world_cap.first_contact(edge))
+    assert 4.0 <= world_free.first_contact(edge) <= 6.0

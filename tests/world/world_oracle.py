@@ -51,8 +51,9 @@ def margins(world: kp.World, c: np.ndarray, t_start: float, t: np.ndarray) -> np
         v = np.array([ob.velocity for ob in circles]).reshape(p0.shape)
         rho = np.array([ob.radius for ob in circles]).reshape((-1,) + (1,) * t.ndim)
         g = np.array([ob.radius_growth for ob in circles]).reshape(rho.shape)
+        cap = np.array([ob.growth_limit for ob in circles]).reshape(rho.shape)
         gap = np.sqrt(np.sum((p - p0 - v * t[..., None]) ** 2, axis=-1))
-        rows.append(gap - rho - g * np.maximum(t, 0.0) - world.robot_radius)
+        rows.append(gap - rho - np.minimum(g * np.maximum(t, 0.0), cap) - world.robot_radius)
     for ob in world.obstacles:
         if not isinstance(ob, kp.MovingCircle):
             gap = np.linalg.norm(p - ob.position_at(t), axis=-1)
@@ -168,7 +169,8 @@ def random_edge(rng, pos=6.0, vel=3.0, dur=(0.05, 3.0), t0=(0.0, 3.0)):
 def random_obstacle(rng, growth=False, speed=3.0):
     r = float(rng.choice([0.0, rng.uniform(0.05, 0.5)], p=[0.1, 0.9]))
     g = float(rng.uniform(0.0, 0.3)) if growth and rng.random() < 0.7 else 0.0
-    return kp.MovingCircle(rng.uniform(-7, 7, 2), rng.uniform(-speed, speed, 2), r, radius_growth=g)
+    cap = float(rng.uniform(0.0, 0.6)) if growth and rng.random() < 0.5 else np.inf
+    return kp.MovingCircle(rng.uniform(-7, 7, 2), rng.uniform(-speed, speed, 2), r, radius_growth=g, growth_limit=cap)
 
 
 def random_trajectory_obstacle(rng, growth=False):
@@ -176,8 +178,9 @@ def random_trajectory_obstacle(rng, growth=False):
     states = random_state(rng, n + 1, pos=6.0, vel=2.5)
     times = float(rng.uniform(-1.0, 3.0)) + np.concatenate([[0.0], np.cumsum(rng.uniform(0.1, 1.5, n))])
     g = float(rng.uniform(0.0, 0.2)) if growth and rng.random() < 0.5 else 0.0
+    cap = float(rng.uniform(0.0, 0.4)) if growth and rng.random() < 0.5 else np.inf
     return kp.TrajectoryObstacle(
-        kp.Trajectory.from_states(states, times), float(rng.uniform(0.1, 0.4)), radius_growth=g
+        kp.Trajectory.from_states(states, times), float(rng.uniform(0.1, 0.4)), radius_growth=g, growth_limit=cap
     )
 
 

@@ -51,6 +51,11 @@ class OnlineConfig:
         can never hold the control loop's interpreter lock; ``False`` runs it in a thread
         of the control process (its compiled loop releases the GIL, its Python glue does
         not).
+    retry_effort : float
+        When a cycle finds no plan, it asks once more with this many times the work
+        (tree size for the RRT*, samples for the sampler; 1 disables). The paper's 75
+        nodes take ~1 ms here, so a 300-node retry fits easily in the latency budget and
+        turns most "no solution" cycles, which in traffic end in a fallback, into plans.
     max_late : float
         A plan that arrives (wall clock) more than this after its effect time is stale
         and dropped [s]; the robot keeps its last safe reference.
@@ -72,6 +77,10 @@ class OnlineConfig:
         that prediction grows with how far ahead it is used. 0.25 m/s covers a robot
         braking or swerving at ~1 m/s² over the 1/3 s until the next plan, with margin
         for the second after it, and still lets the planner pass between robots.
+    growth_limit : float
+        The growth stops at this many extra metres [m]: predictions seconds ahead are
+        replanned long before they matter, and an ever-growing disc would wall off the
+        goal (the planner then finds no solution and the robot stops in traffic).
     rotation_max_rate, rotation_max_accel : float
         Heading profile limits (paper: 0.75 rad/s, 0.75 rad/s²).
     sync_rotation : bool
@@ -93,12 +102,14 @@ class OnlineConfig:
     clock: str = "sim"
     plan_latency: float = 0.1
     max_late: float = 0.1
+    retry_effort: float = 4.0
     planner_process: bool = True
     deviation_replan: float = 0.5
     horizon_check: float = 1.5
     brake_decel: float = 3.0
     safety_margin: float = 0.1
     uncertainty_growth: float = 0.25
+    growth_limit: float = 0.3
     rotation_max_rate: float = 0.75
     rotation_max_accel: float = 0.75
     sync_rotation: bool = True
@@ -125,8 +136,9 @@ class OnlineConfig:
             "max_time",
         ):
             object.__setattr__(self, name, positive_float(getattr(self, name), name))
-        for name in ("settle_time", "safety_margin", "uncertainty_growth"):
+        for name in ("settle_time", "safety_margin", "uncertainty_growth", "growth_limit"):
             object.__setattr__(self, name, nonnegative_float(getattr(self, name), name))
+        object.__setattr__(self, "retry_effort", positive_float(self.retry_effort, "retry_effort"))
         if self.clock not in ("sim", "wall"):
             raise InvalidInputError(f"clock: expected 'sim' or 'wall', got {self.clock!r}")
         if self.f_plan > self.f_control:

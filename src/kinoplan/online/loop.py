@@ -54,7 +54,7 @@ class PlanRecord:
     t_effect: float
     status: str
     compute_ms: float
-    action: str  # "new", "keep", "brake", "late"
+    action: str  # "new", "keep", "partial", "brake", "late"
     trajectory: Trajectory | None  # the reference translation adopted (episode time), if any
     obstacles: np.ndarray | None = None  # (K, 5): x, y, vx, vy, radius at the snapshot
     tree: Any = None
@@ -131,11 +131,36 @@ class _Cycle:
         return world.with_obstacles(
             [
                 replace(
-                    ob, radius=ob.radius + cfg.safety_margin, radius_growth=ob.radius_growth + cfg.uncertainty_growth
+                    ob,
+                    radius=ob.radius + cfg.safety_margin,
+                    radius_growth=ob.radius_growth + cfg.uncertainty_growth,
+                    growth_limit=min(ob.growth_limit, cfg.growth_limit),
                 )
                 for ob in world.obstacles
             ]
         )
+
+    @staticmethod
+    def escape_world(world, start: np.ndarray, start_time: float):
+        """``world`` with every obstacle that already touches ``start`` shrunk to the
+        current separation (no growth), or ``None`` when none touches it.
+
+        A robot that is already in contact (a chaser caught it, or tracking error) must
+        move away, not brake in place; against the shrunk obstacle the planner can leave
+        but cannot drive deeper in.
+        """
+        changed, obstacles = False, []
+        for ob in world.obstacles:
+            gap = float(np.hypot(*(start[:2] - ob.position_at(start_time))))
+            reach = float(ob.radius_at(start_time)) + world.robot_radius
+            if gap <= reach + 1e-9:
+                changed = True
+                shrunk = gap - world.robot_radius - 1e-3
+                if shrunk <= 0.0:
+                    continue  # centres (nearly) coincide: no direction to keep clear of
+                ob = replace(ob, radius=shrunk, radius_growth=0.0)
+            obstacles.append(ob)
+        return world.with_obstacles(obstacles) if changed else None
 
     def _ask(self, request: PlanRequest) -> PlanReply:
         tick = time.perf_counter()
@@ -163,10 +188,23 @@ class _Cycle:
             budget=budget,
         )
         reply = self._ask(request)
+        if not reply.solved and reply.status == "NO_SOLUTION" and self.config.retry_effort != 1.0:
+            retry = self._ask(replace(request, effort=self.config.retry_effort))
+            reply = replace(retry, compute_ms=retry.compute_ms + reply.compute_ms)
         if not reply.solved and reply.status in ("INVALID_START", "INVALID_GOAL") and request.world is not world:
             # Inside a margin (an obstacle came close): plan against the true radii instead.
             retry = self._ask(replace(request, world=world))
             reply = replace(retry, compute_ms=retry.compute_ms + reply.compute_ms)
+        if not reply.solved and reply.status == "INVALID_START":
+            escape = self.escape_world(world, start, request.start_time)
+            if escape is not None:
+                retry = self._ask(replace(request, world=escape))
+                status = retry.status if retry.solved else reply.status
+                reply = replace(
+                    retry,
+                    status=f"ESCAPE:{status}" if retry.solved else status,
+                    compute_ms=retry.compute_ms + reply.compute_ms,
+                )
         obstacles = None
         if self.keep_obstacles:
             obstacles = np.column_stack(
@@ -176,14 +214,39 @@ class _Cycle:
             traj = reply.trajectory.shifted(t_s)
             self.previous = traj
             return PlanRecord(t_s, t_effect, reply.status, reply.compute_ms, "new", traj, obstacles, reply.tree)
-        # No plan: keep the current reference if it stays clear, else brake.
-        rest = reference.translation.after(t_effect)
-        probe = _extend(rest, t_effect + self.config.horizon_check).shifted(-t_s)
-        if math.isinf(world.first_contact(probe)):
-            return PlanRecord(t_s, t_effect, reply.status, reply.compute_ms, "keep", None, obstacles, reply.tree)
-        brake = braking_trajectory(start, t0=t_effect, decel=self.config.brake_decel)
-        self.previous = None
-        return PlanRecord(t_s, t_effect, reply.status, reply.compute_ms, "brake", brake, obstacles, reply.tree)
+        # No plan. Candidates, in order of preference: keep the current reference, drive
+        # the planner's partial plan (checked edges towards the goal), brake to rest.
+        # Take the first that stays clear for horizon_check against the snapshot (with the
+        # planning margins if possible); if none does, the one whose first contact comes
+        # latest (braking in traffic is not safe by itself: a moving robot can still drive
+        # into a stopped one).
+        horizon = t_effect + self.config.horizon_check
+        candidates = [("keep", reference.translation.after(t_effect))]
+        if reply.partial is not None and reply.partial.duration > 0.0:
+            candidates.append(("partial", reply.partial.shifted(t_s)))
+        candidates.append(("brake", braking_trajectory(start, t0=t_effect, decel=self.config.brake_decel)))
+
+        # Rank: clear of the inflated prediction, then clear of the bare one, then latest contact.
+        def score(traj):
+            probe = _extend(traj, horizon).shifted(-t_s)
+            contact = world.first_contact(probe)
+            margin_clear = math.isinf(contact) and math.isinf(request.world.first_contact(probe))
+            return (margin_clear, math.isinf(contact), contact)
+
+        scores = [score(traj) for _, traj in candidates]
+        action, traj = candidates[max(range(len(candidates)), key=lambda i: (scores[i], -i))]
+        if action != "keep":
+            self.previous = traj if action == "partial" else None
+        return PlanRecord(
+            t_s,
+            t_effect,
+            reply.status,
+            reply.compute_ms,
+            action,
+            None if action == "keep" else traj,
+            obstacles,
+            reply.tree,
+        )
 
 
 def _extend(traj: Trajectory, t_until: float) -> Trajectory:
@@ -287,11 +350,7 @@ class _Runner:
             "clock": self.config.clock,
             "planner": getattr(self.cycle.planner, "name", type(self.cycle.planner).__name__),
             "plan_statuses": statuses,
-            "fallbacks": {
-                "keep": actions.count("keep"),
-                "brake": actions.count("brake"),
-                "late": actions.count("late"),
-            },
+            "fallbacks": {a: actions.count(a) for a in ("keep", "partial", "brake", "late")},
             "left_field": bool(getattr(sim, "left_field", False)),
             "path_length": float(np.sum(np.hypot(*np.diff(path, axis=0).T))) if len(path) > 1 else 0.0,
             "episode_time": float(sim.t),

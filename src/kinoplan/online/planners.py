@@ -14,6 +14,7 @@ for all of them, so comparisons (``kinoplan bench online``) measure the planner 
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -43,7 +44,8 @@ class PlanRequest:
     """What a planner is asked, in the snapshot's time frame (``t = 0`` at the snapshot).
 
     ``budget`` is a wall-clock allowance [s] or ``None`` (stop by tree size only, as the
-    deterministic sim clock requires).
+    deterministic sim clock requires). ``effort`` scales the planner's work (tree size,
+    number of samples) for a second attempt after a failure.
     """
 
     world: World
@@ -52,6 +54,7 @@ class PlanRequest:
     goal: np.ndarray
     previous: Trajectory | None = None
     budget: float | None = None
+    effort: float = 1.0  # multiplies the planner's work (tree size, samples) on a retry
 
 
 @dataclass(frozen=True)
@@ -66,6 +69,7 @@ class PlanReply:
     cost: float = float("nan")
     fallback: Trajectory | None = None
     tree: Any = None
+    partial: Trajectory | None = None
 
 
 class Planner(Protocol):
@@ -101,12 +105,15 @@ class KinoplanPlanner:
         from ..planning.termination import Termination
 
         termination = None if request.budget is None else Termination.time(request.budget)
+        config = self.config
+        if request.effort != 1.0:
+            config = dataclasses.replace(config, tree_size=max(2, round(config.tree_size * request.effort)))
         t = time.perf_counter()
         result = plan(
             self._world(request),
             request.start,
             request.goal,
-            config=self.config,
+            config=config,
             rng=self.rng,
             start_time=request.start_time,
             termination=termination,
@@ -121,6 +128,7 @@ class KinoplanPlanner:
             cost=float(result.cost) if result else float("nan"),
             fallback=getattr(result, "braking", None),
             tree=result.tree if self.keep_tree else None,
+            partial=getattr(result, "partial", None),
         )
 
 

@@ -63,8 +63,8 @@ class SamplingPlanner:
         self.horizon = float(horizon)
         self._last_via: np.ndarray | None = None
 
-    def _vias(self, start: np.ndarray, goal: np.ndarray, world) -> np.ndarray:
-        rng, n = self.rng, self.n_samples
+    def _vias(self, start: np.ndarray, goal: np.ndarray, world, effort: float = 1.0) -> np.ndarray:
+        rng, n = self.rng, max(1, round(self.n_samples * effort))
         lam = rng.uniform(0.0, 1.0, n)[:, None]
         base = start[:2] + lam * (goal[:2] - start[:2])
         pos = base + rng.normal(0.0, self.spread, (n, 2))
@@ -82,7 +82,7 @@ class SamplingPlanner:
         tick = time.perf_counter()
         r = self.config.r
         world, start, goal, t0 = request.world, request.start, request.goal, request.start_time
-        vias = self._vias(start, goal, world)
+        vias = self._vias(start, goal, world, request.effort)
         m = vias.shape[0]
         # Candidate 0: direct. Candidates 1..m: start -> via -> goal.
         tau_d, cost_d = solve_tau(start, goal, r)

@@ -99,14 +99,16 @@ def _pieces(rows: list[tuple]) -> MotionPieces:
     )
 
 
-def _with_growth(rows: list[tuple], growth: float) -> list[tuple]:
-    """Give constant-radius rows the radius ``radius + growth * max(t, 0)``.
+def _with_growth(rows: list[tuple], growth: float, limit: float = math.inf) -> list[tuple]:
+    """Give constant-radius rows the radius ``radius + min(growth * max(t, 0), limit)``.
 
-    Growth counts prediction time, which starts at the snapshot (``t = 0``); a window
-    that straddles ``t = 0`` is split there so the radius is affine on every piece.
+    Growth counts prediction time, which starts at the snapshot (``t = 0``), and stops at
+    ``limit`` extra metres (reached at ``t_cap = limit / growth``); windows that straddle
+    ``t = 0`` or ``t_cap`` are split there so the radius is affine on every piece.
     """
-    if growth == 0.0:
+    if growth == 0.0 or limit == 0.0:
         return rows
+    t_cap = limit / growth
     out = []
     for lo, hi, origin, c, radius, _ in rows:
         if lo < 0.0 < hi:
@@ -114,9 +116,12 @@ def _with_growth(rows: list[tuple], growth: float) -> list[tuple]:
             lo = 0.0
         if hi <= 0.0:
             out.append((lo, hi, origin, c, radius, 0.0))
-        else:
+            continue
+        if lo < t_cap:
             # radius + growth * t = (radius + growth * origin) + growth * (t - origin)
-            out.append((lo, hi, origin, c, radius + growth * origin, growth))
+            out.append((lo, min(hi, t_cap), origin, c, radius + growth * origin, growth))
+        if hi > t_cap:
+            out.append((max(lo, t_cap), hi, origin, c, radius + limit, 0.0))
     return out
 
 
@@ -136,6 +141,10 @@ class MovingCircle:
         Growth of the radius with prediction time [m/s]: the radius at time ``t`` is
         ``radius + radius_growth * max(t, 0)``. A bound on the velocity error turns the
         point prediction into a disc that surely holds the obstacle. Default 0 (the paper).
+    growth_limit : float, optional, keyword-only
+        The growth stops at this many extra metres [m] (default: never). Far-future
+        predictions are replanned long before they are reached; an unbounded disc would
+        only block the goal.
 
     Examples
     --------
@@ -151,6 +160,7 @@ class MovingCircle:
     velocity: tuple[float, float] = (0.0, 0.0)
     radius: float = 0.25
     radius_growth: float = field(default=0.0, kw_only=True)
+    growth_limit: float = field(default=math.inf, kw_only=True)
 
     def __post_init__(self):
         p = as_vec2(self.position, "position")
@@ -159,6 +169,7 @@ class MovingCircle:
         object.__setattr__(self, "velocity", (float(v[0]), float(v[1])))
         object.__setattr__(self, "radius", nonnegative_float(self.radius, "radius"))
         object.__setattr__(self, "radius_growth", nonnegative_float(self.radius_growth, "radius_growth"))
+        object.__setattr__(self, "growth_limit", nonnegative_float(self.growth_limit, "growth_limit", allow_inf=True))
 
     def position_at(self, t=0.0) -> np.ndarray:
         """Centre at absolute times ``t`` (...,) -> (..., 2): ``D'(0) + v t``."""
@@ -166,14 +177,14 @@ class MovingCircle:
         return np.asarray(self.position) + np.asarray(self.velocity) * t
 
     def radius_at(self, t=0.0) -> np.ndarray:
-        """Radius at absolute times ``t`` (...,) -> (...): ``radius + growth * max(t, 0)``."""
+        """Radius at absolute times ``t`` (...,) -> (...): ``radius + min(growth * max(t, 0), limit)``."""
         t = np.asarray(t, dtype=np.float64)
-        return self.radius + self.radius_growth * np.maximum(t, 0.0)
+        return self.radius + np.minimum(self.radius_growth * np.maximum(t, 0.0), self.growth_limit)
 
     def motion_pieces(self) -> MotionPieces:
         c = [[self.position[0], self.velocity[0], 0.0, 0.0], [self.position[1], self.velocity[1], 0.0, 0.0]]
         rows = [(-math.inf, math.inf, 0.0, c, self.radius, 0.0)]
-        return _pieces(_with_growth(rows, self.radius_growth))
+        return _pieces(_with_growth(rows, self.radius_growth, self.growth_limit))
 
 
 @dataclass(frozen=True, eq=False)
@@ -189,8 +200,9 @@ class TrajectoryObstacle:
         The centre's motion in absolute time [s, m].
     radius : float, optional
         Radius [m]; default 0.25 as for :class:`MovingCircle`.
-    radius_growth : float, optional, keyword-only
-        Growth of the radius with prediction time [m/s], as for :class:`MovingCircle`.
+    radius_growth, growth_limit : float, optional, keyword-only
+        Growth of the radius with prediction time [m/s] and its cap [m], as for
+        :class:`MovingCircle`.
 
     Examples
     --------
@@ -206,12 +218,14 @@ class TrajectoryObstacle:
     trajectory: Trajectory
     radius: float = 0.25
     radius_growth: float = field(default=0.0, kw_only=True)
+    growth_limit: float = field(default=math.inf, kw_only=True)
 
     def __post_init__(self):
         if not isinstance(self.trajectory, Trajectory):
             raise InvalidInputError(f"trajectory: expected a kinoplan.Trajectory, got {describe(self.trajectory)}")
         object.__setattr__(self, "radius", nonnegative_float(self.radius, "radius"))
         object.__setattr__(self, "radius_growth", nonnegative_float(self.radius_growth, "radius_growth"))
+        object.__setattr__(self, "growth_limit", nonnegative_float(self.growth_limit, "growth_limit", allow_inf=True))
 
     def position_at(self, t=0.0) -> np.ndarray:
         """Centre at absolute times ``t`` (...,) -> (..., 2), held outside the trajectory."""
@@ -219,7 +233,7 @@ class TrajectoryObstacle:
 
     def radius_at(self, t=0.0) -> np.ndarray:
         t = np.asarray(t, dtype=np.float64)
-        return self.radius + self.radius_growth * np.maximum(t, 0.0)
+        return self.radius + np.minimum(self.radius_growth * np.maximum(t, 0.0), self.growth_limit)
 
     def motion_pieces(self) -> MotionPieces:
         traj = self.trajectory
@@ -231,7 +245,7 @@ class TrajectoryObstacle:
         for k in range(traj.n_edges):
             rows.append((knots[k], knots[k + 1], knots[k], coeffs[k], self.radius, 0.0))
         rows.append((traj.t_end, math.inf, traj.t_end, hold_end, self.radius, 0.0))
-        return _pieces(_with_growth(rows, self.radius_growth))
+        return _pieces(_with_growth(rows, self.radius_growth, self.growth_limit))
 
     def __eq__(self, other) -> bool:
         if not isinstance(other, TrajectoryObstacle):
@@ -239,6 +253,7 @@ class TrajectoryObstacle:
         return (
             self.radius == other.radius
             and self.radius_growth == other.radius_growth
+            and self.growth_limit == other.growth_limit
             and np.array_equal(self.trajectory.knots, other.trajectory.knots)
             and np.array_equal(self.trajectory.coeffs, other.trajectory.coeffs)
         )
