@@ -58,7 +58,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--quick", action="store_true", help="smaller sweeps (minutes -> seconds)")
 
     b = sub.add_parser("bench", help="benchmark suites, with progress bars")
-    b.add_argument("suite", nargs="?", default="all", choices=["all", "steering", "world", "planner", "online"])
+    b.add_argument(
+        "suite", nargs="?", default="all", choices=["all", "steering", "world", "planner", "control", "online"]
+    )
     b.add_argument("--out", type=Path, default=Path("out/bench"))
     b.add_argument("--quick", action="store_true")
     b.add_argument("--episodes", type=_positive_int, default=20)

@@ -85,7 +85,7 @@ def test_reproduce_quick_writes_everything(tmp_path):
     ]:
         assert (root / rel).stat().st_size > 0, rel
     rows = json.loads((root / "compare" / "online.json").read_text())
-    assert {r["planner"] for r in rows} == {"kinoplan", "static-replan", "direct", "sampling"}
+    assert {r["planner"] for r in rows} == {"kinoplan", "static-replan", "direct", "sampling", "kinoplan@10Hz"}
     for r in rows:
         assert set(r) >= {
             "planner",

@@ -52,6 +52,10 @@ def run(suite: str, out_dir: str | Path, *, quick: bool = False, episodes: int =
         from . import bench_planner
 
         results["planner"] = bench_planner.run(out, quick=quick)
+    if suite in ("all", "control"):
+        from . import bench_control
+
+        results["control"] = bench_control.run(out, seeds=(1,) if quick else (1, 2), rounds=1 if quick else 2)
     if suite in ("all", "online"):
         from . import bench_online
 

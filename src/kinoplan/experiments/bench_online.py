@@ -1,5 +1,9 @@
 """``kinoplan bench online``: the same randomised episodes under several planners.
 
+Planners: ``kinoplan`` (paper settings: 3 Hz, 75 nodes), ``static-replan``, ``direct``,
+``sampling`` (see :mod:`kinoplan.online.planners`) and ``kinoplan@10Hz``, the same planner
+replanning at 10 Hz, which its speed allows.
+
 Each episode is the paper's corner-to-corner crossing among 8 moving robots (up to
 1.5 m/s; crossing, wandering and chasing behaviours), seeded so that every planner meets
 exactly the same obstacles. All planners run behind the same tracker, simulator and
@@ -22,7 +26,11 @@ import numpy as np
 
 __all__ = ["PLANNER_NAMES", "run", "summarise"]
 
-PLANNER_NAMES = ("kinoplan", "static-replan", "direct", "sampling")
+PLANNER_NAMES = ("kinoplan", "static-replan", "direct", "sampling", "kinoplan@10Hz")
+
+#: Variants beyond the paper's settings: the planner name, then online-loop overrides.
+#: At ~1 ms per 75-node plan, kinoplan can replan at 10 Hz where the paper managed 3.
+VARIANTS = {"kinoplan@10Hz": ("kinoplan", {"f_plan": 10.0, "plan_latency": 0.05})}
 
 
 def _warm() -> None:
@@ -36,9 +44,11 @@ def _warm() -> None:
 
 
 def _one(planner: str, seed: int) -> dict:
+    from ..online.config import OnlineConfig
     from .episode import episode
 
-    m = episode(seed=seed, planner=planner).metrics
+    name, overrides = VARIANTS.get(planner, (planner, {}))
+    m = episode(seed=seed, planner=name, sections={"online": OnlineConfig(**overrides)}).metrics
     return {"planner": planner, "seed": seed, **m}
 
 

@@ -189,7 +189,7 @@ def run(out_dir: str | Path, *, quick: bool = False, episodes: int | None = None
 
     from . import bench_online
 
-    n = episodes if episodes is not None else (2 if quick else 20)
+    n = episodes if episodes is not None else (2 if quick else 40)
     results["compare"] = bench_online.run(out / "compare", episodes=n, seed=100, progress=not quick)
     step("planners compared online -> compare/")
 
