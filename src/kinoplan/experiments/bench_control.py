@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["run", "bare_ticker"]
+__all__ = ["bare_ticker", "run"]
 
 
 def bare_ticker(seconds: float, rate: float = 60.0) -> np.ndarray:
