@@ -49,7 +49,7 @@ def _one(planner: str, seed: int) -> dict:
 
     name, overrides = VARIANTS.get(planner, (planner, {}))
     m = episode(seed=seed, planner=name, sections={"online": OnlineConfig(**overrides)}).metrics
-    return {"planner": planner, "seed": seed, **m}
+    return {**m, "planner": planner, "seed": seed}  # the label, not the back end's own name
 
 
 def _median(values) -> float | None:

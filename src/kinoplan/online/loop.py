@@ -323,6 +323,14 @@ class _Runner:
             heading = self.cycle.heading(self.reference, record.t_effect, duration)
             self.reference = PoseReference(record.trajectory, heading=heading, heading_t0=record.t_effect)
 
+    def tick_done(self, t: float, ticks: int) -> bool:
+        """Run the control tick at ``t``, report progress; whether the episode is over
+        after ``ticks`` ticks."""
+        self.control_tick(t)
+        if self.progress is not None:
+            self.progress(self.sim.t)
+        return self.finished(ticks * self.dt)
+
     def finished(self, t: float) -> bool:
         if self.reached_at is not None and t >= self.reached_at + self.config.settle_time:
             return True
@@ -388,11 +396,8 @@ class _SimRunner(_Runner):
                 t_effect = t + cfg.latency_ticks * self.dt
                 pending = self.cycle.run(self.sim.snapshot(), self.reference, t_effect, budget=None)
                 self.plans.append(pending)
-            self.control_tick(t)
             k += 1
-            if self.progress is not None:
-                self.progress(self.sim.t)
-            if self.finished(k * self.dt):
+            if self.tick_done(t, k):
                 return self.result()
 
 
@@ -464,11 +469,8 @@ class _WallRunner(_Runner):
                     with lock:
                         box["request"] = (self.sim.snapshot(), self.reference, t_effect)
                     wake.set()
-                self.control_tick(t)
                 k += 1
-                if self.progress is not None:
-                    self.progress(self.sim.t)
-                if self.finished(k * self.dt):
+                if self.tick_done(t, k):
                     return self.result()
         finally:
             stop.set()
