@@ -111,8 +111,10 @@ def _plots(episodes: list[dict], rows: list[dict], path: Path) -> None:
     axes[1].boxplot(clr, tick_labels=names)
     axes[1].axhline(0.0, color="red", lw=1)
     axes[1].set_ylabel("min clearance [m] (< 0: contact)")
-    axes[2].bar(names, [r["collision_rate"] for r in rows], color="#c62828", label="collision rate")
-    axes[2].bar(names, [r["success_rate"] for r in rows], color="#2e7d32", alpha=0.5, label="success rate")
+    x = np.arange(len(names))
+    axes[2].bar(x - 0.2, [r["success_rate"] for r in rows], 0.4, color="#2e7d32", label="success (goal, no contact)")
+    axes[2].bar(x + 0.2, [r["collision_rate"] for r in rows], 0.4, color="#c62828", label="episodes with contact")
+    axes[2].set_xticks(x, names)
     axes[2].set_ylim(0, 1)
     axes[2].legend()
     for ax in axes:

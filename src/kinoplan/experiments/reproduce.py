@@ -189,8 +189,8 @@ def run(out_dir: str | Path, *, quick: bool = False, episodes: int | None = None
 
     from . import bench_online
 
-    n = episodes if episodes is not None else (2 if quick else 40)
-    results["compare"] = bench_online.run(out / "compare", episodes=n, seed=100, progress=not quick)
+    n = episodes if episodes is not None else (2 if quick else 120)
+    results["compare"] = bench_online.run(out / "compare", episodes=n, seed=2000, progress=not quick)
     step("planners compared online -> compare/")
 
     report = write_report(out, results, quick=quick)
