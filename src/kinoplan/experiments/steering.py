@@ -78,6 +78,17 @@ def _write_table(rows: list[dict], out: Path, stem: str) -> None:
     (out / f"{stem}.md").write_text("\n".join([head, sep, *body]) + "\n")
 
 
+def _finish(plt, fig, axes, title: str, path: Path, ncol: int = 1) -> str:
+    """Legend, labels and title on a stacked figure; save it, close it, return its name."""
+    axes[0].legend(ncol=ncol, fontsize=7 if ncol > 1 else None)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path.name
+
+
 def _plots(out: Path) -> list[str]:
     from ..viz import style
 
@@ -92,13 +103,16 @@ def _plots(out: Path) -> list[str]:
             ax.plot(t, data[:, 0], label=f"x, r={r}")
             ax.plot(t, data[:, 1], "--", label=f"y, r={r}")
             ax.set_ylabel(name)
-    axes[0].legend(ncol=3, fontsize=7)
-    axes[-1].set_xlabel("time [s]")
-    fig.suptitle("Double-integrator trajectories from [2.3, -2.3, 1, -1] to rest at 0")
-    fig.tight_layout()
-    fig.savefig(out / "translation.png", dpi=120)
-    plt.close(fig)
-    files.append("translation.png")
+    files.append(
+        _finish(
+            plt,
+            fig,
+            axes,
+            "Double-integrator trajectories from [2.3, -2.3, 1, -1] to rest at 0",
+            out / "translation.png",
+            ncol=3,
+        )
+    )
 
     fig, axes = plt.subplots(3, 1, figsize=(7, 9), sharex=True)
     for lim in PAPER_ROTATION:
@@ -109,13 +123,7 @@ def _plots(out: Path) -> list[str]:
         ):
             ax.plot(t, f(t), label=f"limits {lim}")
             ax.set_ylabel(name)
-    axes[0].legend()
-    axes[-1].set_xlabel("time [s]")
-    fig.suptitle("Minimum-time rotation from -2.3 rad at 1 rad/s to 0")
-    fig.tight_layout()
-    fig.savefig(out / "rotation.png", dpi=120)
-    plt.close(fig)
-    files.append("rotation.png")
+    files.append(_finish(plt, fig, axes, "Minimum-time rotation from -2.3 rad at 1 rad/s to 0", out / "rotation.png"))
     return files
 
 
