@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import json
+import math
 import platform
 import time
 from pathlib import Path
@@ -42,7 +43,7 @@ def write_report(out: Path, results: dict, *, quick: bool) -> Path:
         "",
         "## Steering (paper section IV-A)",
         "",
-        "Translation from [2.3, -2.3, 1, -1] to rest at 0 (paper Table II):",
+        "Translation from [2.3, -2.3, 1, -1] to rest at 0 (paper Table I):",
         "",
         "| r | arrival time (ours) | arrival time (paper) | max ‖u‖ (ours) | max ‖u‖ (paper) |",
         "|---|---|---|---|---|",
@@ -54,7 +55,7 @@ def write_report(out: Path, results: dict, *, quick: bool) -> Path:
         )
     lines += [
         "",
-        "Rotation from -2.3 rad at 1 rad/s to 0 (paper Table III):",
+        "Rotation from -2.3 rad at 1 rad/s to 0 (paper Table II):",
         "",
         "| rate = accel limit | arrival time (ours) | arrival time (paper) | max ‖α‖ |",
         "|---|---|---|---|",
@@ -88,6 +89,8 @@ def write_report(out: Path, results: dict, *, quick: bool) -> Path:
                 f"| {n} | {r['time_ms_median']:.2f} | {t_cpp} | {r['cost_median']:.2f} | {_fmt(cpp_c.get(n), 1)} |"
             )
         stale = sum(r.get("stale_nodes", 0) for rows in growth.values() for r in rows)
+        first, last = growth["0.1"][0], growth["0.1"][-1]
+        per_node_ratio = (last["time_ms_median"] / last["tree_size"]) / (first["time_ms_median"] / first["tree_size"])
         lines += [
             "",
             f"Stale arrival times or costs found in any benchmark tree: {stale} "
@@ -96,9 +99,10 @@ def write_report(out: Path, results: dict, *, quick: bool) -> Path:
             f"Numba's on-disk cache, {_fmt(planner['first_plan'].get('cold_cache_s'), 1)} s when compiling "
             "from scratch (once per installation).",
             "",
-            "The paper found that computation time grows 'exponentially' with the tree; ours grows close to "
-            f"N log N (tree sizes {sizes[0]} to {sizes[-1]}), because neighbours are the k nearest by cost, "
-            "not every node.",
+            "The paper found that computation time grows 'exponentially' with the tree. Ours: time per "
+            f"node rises {per_node_ratio:.1f}x from {sizes[0]} to {sizes[-1]} nodes (log N rises "
+            f"{math.log(sizes[-1]) / math.log(sizes[0]):.1f}x), because neighbours are the k nearest by cost "
+            "(k ~ log N) and a linear bound pass prunes the exact solves; the original made every node a neighbour.",
             "",
             "![time](planner/planner_time.png)",
             "![cost](planner/planner_cost.png)",
@@ -114,7 +118,7 @@ def write_report(out: Path, results: dict, *, quick: bool) -> Path:
             "",
             "Corner to corner among 8 moving robots; planning 3 Hz, tracking and simulation 60 Hz, tree size "
             "75, p = 0.1, r = 0.5, rotation limits 0.75 rad/s and 0.75 rad/s², a_P = 3, a_I = 5 (paper Table "
-            "IV). The paper reports this experiment qualitatively (snapshots and plots); our numbers:",
+            "III). The paper reports this experiment qualitatively (snapshots and plots); our numbers:",
             "",
             "| reached goal | time to goal [s] | contacts | min clearance [m] | replans | plan time median / "
             "p99 [ms] |",
