@@ -134,8 +134,9 @@ class _Progress:
 
     def __call__(self, t: float) -> None:
         if self._bar is not None and t - self._last >= 0.1:
-            self._bar.update(round(t - self._last, 1))
-            self._last = round(t, 1)
+            now = min(round(t, 1), self._bar.total)  # the last tick may pass max_time
+            self._bar.update(round(now - self._last, 1))
+            self._last = now
 
     def close(self) -> None:
         if self._bar is not None:
