@@ -114,29 +114,32 @@ def write_outputs(result: EpisodeResult, out: Path) -> Path:
 
 
 class _Progress:
-    """A one-line terminal progress bar over simulated time (tqdm when available)."""
+    """A one-line terminal progress bar over simulated time (tqdm when available).
+
+    It counts whole tenths of a second, so float rounding can never carry it past its total.
+    """
 
     def __init__(self, total: float, label: str):
+        self._total = max(1, round(total * 10))
+        self._done = 0
         try:
             from tqdm import tqdm
         except ImportError:  # pragma: no cover - tqdm comes with the plots extra
             self._bar = None
         else:
             self._bar = tqdm(
-                total=round(total, 1),
+                total=self._total,
                 desc=label,
-                unit="sim-s",
                 leave=False,
                 file=sys.stderr,
-                bar_format="{desc}: {n:.1f}/{total:.0f} sim-s |{bar}| {elapsed}",
+                bar_format=f"{{desc}} |{{bar}}| {{percentage:3.0f}}% of {total:g} sim-s, {{elapsed}}",
             )
-        self._last = 0.0
 
     def __call__(self, t: float) -> None:
-        if self._bar is not None and t - self._last >= 0.1:
-            now = min(round(t, 1), self._bar.total)  # the last tick may pass max_time
-            self._bar.update(round(now - self._last, 1))
-            self._last = now
+        now = min(int(t * 10), self._total)
+        if self._bar is not None and now > self._done:
+            self._bar.update(now - self._done)
+            self._done = now
 
     def close(self) -> None:
         if self._bar is not None:
