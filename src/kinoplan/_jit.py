@@ -1,18 +1,97 @@
 """Optional Numba compilation for the planner's inner loops.
 
 The hot loops (RRT* iterations, one-edge steering and collision) are written as plain
-scalar Python over numpy arrays, in the subset that Numba compiles. With Numba
-installed they are compiled once, cached on disk and run without the GIL (so the 60 Hz
-control loop keeps time beside a planner thread). Without Numba, or with
-``KINOPLAN_DISABLE_JIT=1`` (or Numba's own ``NUMBA_DISABLE_JIT=1``), the very same code
-runs as ordinary Python: slower, identical results. The test suite runs both.
+scalar Python over numpy arrays, in the subset that Numba compiles. Compiled, they are
+cached on disk and run without the GIL (so the 60 Hz control loop keeps time beside a
+planner thread); as ordinary Python the very same code gives identical results, slower
+(a 75-node plan takes ~0.15 s instead of ~1 ms).
+
+``KINOPLAN_JIT`` chooses:
+
+* ``auto`` (default): compile when the on-disk cache is warm. On a cold cache (the first
+  run after installing or changing kinoplan) compiling everything takes ~10 s, too long
+  for the first plan on match day; so this process runs the kernels as Python and starts
+  one background process (``python -m kinoplan.warmup``) that compiles and caches them.
+  Every later process then loads compiled code in well under a second.
+* ``1``: always compile (what the test suite and benchmarks use).
+* ``0``: never compile. ``KINOPLAN_DISABLE_JIT=1`` and Numba's ``NUMBA_DISABLE_JIT=1``
+  mean the same.
+
+Warmth is recorded by a marker file named after the kinoplan version and a hash of the
+compiled sources, next to Numba's cache (``NUMBA_CACHE_DIR`` if set, else the package's
+``__pycache__``, else ``~/.cache/kinoplan``), so editing a kernel makes the cache cold
+again. ``KINOPLAN_NO_BACKGROUND_WARMUP=1`` stops the background compile.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
+import subprocess
+import sys
+import time
+from pathlib import Path
 
-__all__ = ["JIT_ENABLED", "njit"]
+__all__ = ["COLD_CACHE", "JIT_ENABLED", "ensure_warming", "mark_warm", "marker_path", "njit"]
+
+_PACKAGE = Path(__file__).resolve().parent
+#: Packages whose modules hold compiled kernels (their sources key the cache marker).
+_KERNEL_DIRS = ("dynamics", "world", "planning")
+#: Don't start another background compile while one younger than this is running [s].
+_WARMING_GRACE = 600.0
+
+
+def _mode() -> str:
+    if os.environ.get("KINOPLAN_DISABLE_JIT", "0") not in ("", "0"):
+        return "0"
+    if os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
+        return "0"
+    mode = os.environ.get("KINOPLAN_JIT", "auto").strip().lower()
+    return {"on": "1", "true": "1", "off": "0", "false": "0"}.get(mode, mode)
+
+
+def _source_digest() -> str:
+    h = hashlib.sha1()
+    for sub in _KERNEL_DIRS:
+        for path in sorted((_PACKAGE / sub).glob("*.py")):
+            h.update(path.name.encode())
+            h.update(path.read_bytes())
+    h.update(Path(__file__).read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _marker_dirs() -> list[Path]:
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return [Path(os.environ["NUMBA_CACHE_DIR"])]
+    return [_PACKAGE / "__pycache__", Path.home() / ".cache" / "kinoplan"]
+
+
+def marker_path(kind: str = "warm") -> Path | None:
+    """Where the marker of ``kind`` ("warm" or "warming") lives: the first usable folder."""
+    from . import __version__
+
+    name = f"kinoplan-jit-{kind}-{__version__}-{_source_digest()}"
+    for folder in _marker_dirs():
+        if (folder / name).exists():
+            return folder / name
+    for folder in _marker_dirs():
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError:
+            continue
+        if os.access(folder, os.W_OK):
+            return folder / name
+    return None
+
+
+def mark_warm() -> None:
+    """Record that the compiled cache is complete (called by :mod:`kinoplan.warmup`)."""
+    path = marker_path("warm")
+    if path is not None:
+        path.write_text(time.strftime("%Y-%m-%d %H:%M:%S"))
+    warming = marker_path("warming")
+    if warming is not None and warming.exists():
+        warming.unlink(missing_ok=True)
 
 
 def _identity(*args, **kwargs):
@@ -22,20 +101,51 @@ def _identity(*args, **kwargs):
 
 
 JIT_ENABLED = False
+COLD_CACHE = False
 njit = _identity
-if os.environ.get("KINOPLAN_DISABLE_JIT", "0") in ("", "0") and os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0"):
+_MODE = _mode()
+if _MODE != "0":
     try:
         import numba as _numba
     except ImportError:  # pragma: no cover - exercised only where numba is absent
-        pass
-    else:
+        _numba = None
+    if _numba is not None:
+        if _MODE == "auto":
+            warm = marker_path("warm")
+            COLD_CACHE = warm is None or not warm.exists()
+        if not COLD_CACHE:
 
-        def njit(*args, **kwargs):
-            kwargs.setdefault("cache", True)
-            kwargs.setdefault("nogil", True)
-            kwargs.setdefault("error_model", "numpy")
-            if len(args) == 1 and callable(args[0]):
-                return _numba.njit(**kwargs)(args[0])
-            return _numba.njit(*args, **kwargs)
+            def njit(*args, **kwargs):
+                kwargs.setdefault("cache", True)
+                kwargs.setdefault("nogil", True)
+                kwargs.setdefault("error_model", "numpy")
+                if len(args) == 1 and callable(args[0]):
+                    return _numba.njit(**kwargs)(args[0])
+                return _numba.njit(*args, **kwargs)
 
-        JIT_ENABLED = True
+            JIT_ENABLED = True
+
+_warming_started = False
+
+
+def ensure_warming() -> None:
+    """On a cold cache, start (once) the background process that compiles the kernels."""
+    global _warming_started
+    if not COLD_CACHE or _warming_started or os.environ.get("KINOPLAN_NO_BACKGROUND_WARMUP", "0") not in ("", "0"):
+        return
+    _warming_started = True
+    lock = marker_path("warming")
+    if lock is None:
+        return
+    if lock.exists() and time.time() - lock.stat().st_mtime < _WARMING_GRACE:
+        return  # another process is compiling already
+    lock.write_text(str(os.getpid()))
+    env = dict(os.environ, KINOPLAN_JIT="1")
+    subprocess.Popen(
+        [sys.executable, "-m", "kinoplan.warmup"],
+        env=env,
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )

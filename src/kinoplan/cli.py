@@ -57,6 +57,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", type=Path, default=Path("out/reproduce"))
     r.add_argument("--quick", action="store_true", help="smaller sweeps (minutes -> seconds)")
 
+    sub.add_parser("warmup", help="compile and cache the planner's kernels now (~10 s, once per install)")
+
     b = sub.add_parser("bench", help="benchmark suites, with progress bars")
     b.add_argument(
         "suite", nargs="?", default="all", choices=["all", "steering", "world", "planner", "control", "online"]
@@ -70,6 +72,11 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    if args.command in ("bench", "reproduce"):
+        # Benchmarks measure compiled speed: compile even on a cold cache (see kinoplan._jit).
+        import os
+
+        os.environ.setdefault("KINOPLAN_JIT", "1")
     from .errors import InvalidInputError
 
     try:
@@ -85,6 +92,12 @@ def main(argv: list[str] | None = None) -> int:
             from .experiments.reproduce import run as run_reproduce
 
             run_reproduce(args.out, quick=args.quick)
+        elif args.command == "warmup":
+            import subprocess
+
+            # A fresh interpreter, so compilation is on whatever this one decided.
+            env = dict(__import__("os").environ, KINOPLAN_JIT="1")
+            return subprocess.call([sys.executable, "-m", "kinoplan.warmup"], env=env)
         elif args.command == "bench":
             from .experiments.bench import run as run_bench
 

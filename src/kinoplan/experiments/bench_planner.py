@@ -74,14 +74,18 @@ def _plan(seed: int, config, **kwargs):
     return kp.plan(world, start, goal, config, rng=seed, **kwargs)
 
 
-def _first_plan_seconds(cold: bool) -> float:
-    """Wall time of ``import kinoplan`` plus one plan in a fresh process [s]."""
+def _first_plan_seconds(cold: bool, mode: str = "1") -> float:
+    """Wall time of ``import kinoplan`` plus one plan in a fresh process [s].
+
+    ``cold`` points Numba's cache (and kinoplan's warm marker) at an empty folder;
+    ``mode`` is ``KINOPLAN_JIT``: "1" compiles, "auto" plans as Python on a cold cache.
+    """
     code = (
         "import time; t = time.perf_counter(); "
         "from kinoplan.experiments.bench_planner import _plan; import kinoplan as kp; "
         "_plan(0, kp.PlannerConfig(tree_size=75)); print(time.perf_counter() - t)"
     )
-    env = dict(os.environ)
+    env = dict(os.environ, KINOPLAN_JIT=mode, KINOPLAN_NO_BACKGROUND_WARMUP="1")
     if cold:
         cache = Path(os.environ.get("TMPDIR", "/tmp")) / f"kinoplan-cold-cache-{os.getpid()}"
         env["NUMBA_CACHE_DIR"] = str(cache)
@@ -218,7 +222,13 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
 
     first_plan = {}
     if not quick:
-        first_plan = {"cold_cache_s": _first_plan_seconds(cold=True), "warm_cache_s": _first_plan_seconds(cold=False)}
+        first_plan = {
+            # compiling everything first (KINOPLAN_JIT=1) on an empty cache
+            "cold_cache_s": _first_plan_seconds(cold=True),
+            # the default (KINOPLAN_JIT=auto) on an empty cache: plans as Python, compiles in the background
+            "cold_cache_auto_s": _first_plan_seconds(cold=True, mode="auto"),
+            "warm_cache_s": _first_plan_seconds(cold=False),
+        }
 
     data = {
         "scenario": {

@@ -96,8 +96,9 @@ def write_report(out: Path, results: dict, *, quick: bool) -> Path:
             f"Stale arrival times or costs found in any benchmark tree: {stale} "
             "(the original implementation left 8 to 19 per 1000 nodes).",
             f"First plan in a fresh process: {_fmt(planner['first_plan'].get('warm_cache_s'), 2)} s with "
-            f"Numba's on-disk cache, {_fmt(planner['first_plan'].get('cold_cache_s'), 1)} s when compiling "
-            "from scratch (once per installation).",
+            f"Numba's on-disk cache; on an empty cache {_fmt(planner['first_plan'].get('cold_cache_auto_s'), 2)} s "
+            "by default (the first process plans as Python while the kernels compile in the background), "
+            f"{_fmt(planner['first_plan'].get('cold_cache_s'), 1)} s if it compiles first (KINOPLAN_JIT=1).",
             "",
             "The paper found that computation time grows 'exponentially' with the tree. Ours: time per "
             f"node rises {per_node_ratio:.1f}x from {sizes[0]} to {sizes[-1]} nodes (log N rises "

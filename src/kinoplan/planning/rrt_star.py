@@ -32,6 +32,7 @@ import time
 
 import numpy as np
 
+from .. import _jit
 from .._validation import as_states, describe, finite_float
 from ..dynamics.braking import braking_trajectory
 from ..dynamics.double_integrator import solve_tau
@@ -115,6 +116,7 @@ def plan(
     True
     """
     t_call = time.perf_counter()
+    _jit.ensure_warming()  # on a cold compile cache: plan as Python now, compile in the background
     if not isinstance(world, World):
         raise InvalidInputError(f"world: expected a kinoplan.World, got {describe(world)}")
     start = _state(start, "start")

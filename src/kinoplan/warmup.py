@@ -1,0 +1,41 @@
+"""Compile and cache kinoplan's kernels: ``python -m kinoplan.warmup`` (or ``kinoplan warmup``).
+
+Started automatically in the background the first time a process finds the cache cold
+(see :mod:`kinoplan._jit`); run it by hand after installing to have compiled speed from
+the very first plan. Takes ~10 s once; afterwards every process loads the compiled code
+from disk in well under a second.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+__all__ = ["warmup"]
+
+
+def warmup() -> float:
+    """Compile every kernel the planner and the world use; return the seconds it took."""
+    os.environ["KINOPLAN_JIT"] = "1"
+    tick = time.perf_counter()
+    from . import _jit
+
+    if not _jit.JIT_ENABLED:
+        raise RuntimeError("warmup needs Numba and a process started with KINOPLAN_JIT=1")
+    import numpy as np
+
+    from .online.planners import KinoplanPlanner
+    from .world.obstacles import MovingCircle
+    from .world.world import World
+
+    KinoplanPlanner(rng=0).warmup()
+    world = World(obstacles=[MovingCircle(position=(0.0, 0.0), velocity=(0.5, 0.0), radius=0.5)])
+    coeffs = np.zeros((3, 2, 4))
+    coeffs[:, 0, 0] = [-2.0, 0.0, 2.0]
+    world.first_contact_edges(coeffs, np.zeros(3), np.ones(3))
+    _jit.mark_warm()
+    return time.perf_counter() - tick
+
+
+if __name__ == "__main__":
+    print(f"kinoplan kernels compiled and cached in {warmup():.1f} s")
