@@ -250,32 +250,20 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
     }
     (out / "planner.json").write_text(json.dumps(_clean(data), indent=2, allow_nan=False))
 
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for p, rows in growth.items():
-        ax.plot([r["tree_size"] for r in rows], [r["time_ms_median"] for r in rows], "o-", label=f"p = {p}")
     cpp = data["paper_cpp"]["time_s"]
-    ax.plot([int(n) for n in cpp], [1e3 * v for v in cpp.values()], "kx--", label="original C++ (p = 0.1)")
-    ax.set(
-        xlabel="tree size [nodes]", ylabel="computation time [ms] (median)", title="Computation time to grow the tree"
+    _growth_figure(
+        plt,
+        growth,
+        "time_ms_median",
+        "computation time [ms] (median)",
+        "Computation time to grow the tree",
+        out / "planner_time.png",
+        logy=True,
+        reference=([int(n) for n in cpp], [1e3 * v for v in cpp.values()], "original C++ (p = 0.1)"),
     )
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "planner_time.png", dpi=120)
-    plt.close(fig)
-
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for p, rows in growth.items():
-        ax.plot([r["tree_size"] for r in rows], [r["cost_mean"] for r in rows], "o-", label=f"p = {p}")
-    ax.set(xlabel="tree size [nodes]", ylabel="solution cost (mean)", title="Solution cost of the tree")
-    ax.set_xscale("log")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "planner_cost.png", dpi=120)
-    plt.close(fig)
+    _growth_figure(
+        plt, growth, "cost_mean", "solution cost (mean)", "Solution cost of the tree", out / "planner_cost.png"
+    )
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
     for ax, (p, title) in zip(axes, [("0.0", "without direct sampling"), ("0.1", "direct sampling, p = 0.1")]):
@@ -291,6 +279,25 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
 
     _print_table(growth, box, effects, first_plan)
     return data
+
+
+def _growth_figure(plt, growth, key, ylabel, title, path, *, logy=False, reference=None) -> None:
+    """One curve per direct-sampling probability p against tree size (log x), saved to ``path``."""
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for p, rows in growth.items():
+        ax.plot([r["tree_size"] for r in rows], [r[key] for r in rows], "o-", label=f"p = {p}")
+    if reference is not None:
+        xs, ys, label = reference
+        ax.plot(xs, ys, "kx--", label=label)
+    ax.set(xlabel="tree size [nodes]", ylabel=ylabel, title=title)
+    ax.set_xscale("log")
+    if logy:
+        ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 def _stale_nodes(tree) -> int:

@@ -60,14 +60,14 @@ class PlanRequest:
 @dataclass(frozen=True)
 class PlanReply:
     """A planner's answer. ``trajectory`` starts at ``request.start_time`` (snapshot frame)
-    when ``solved``; ``fallback`` may carry a safe motion when not (e.g. braking)."""
+    when ``solved``; when not, ``partial`` may carry checked progress towards the goal (the
+    online loop ranks it against keeping the old plan and braking)."""
 
     solved: bool
     status: str
     trajectory: Trajectory | None
     compute_ms: float
     cost: float = float("nan")
-    fallback: Trajectory | None = None
     tree: Any = None
     partial: Trajectory | None = None
 
@@ -126,7 +126,6 @@ class KinoplanPlanner:
             trajectory=result.trajectory if result else None,
             compute_ms=ms,
             cost=float(result.cost) if result else float("nan"),
-            fallback=getattr(result, "braking", None),
             tree=result.tree if self.keep_tree else None,
             partial=getattr(result, "partial", None),
         )

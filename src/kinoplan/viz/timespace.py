@@ -220,6 +220,13 @@ def _legend_handles():
     )
 
 
+def _require_plans(result) -> None:
+    if not result.plans:
+        from ..errors import InvalidInputError
+
+        raise InvalidInputError("result: expected an episode with at least one plan cycle, got none")
+
+
 def plot_timespace(
     result,
     path,
@@ -263,10 +270,7 @@ def plot_timespace(
     """
     plt = style.pyplot()
     out = output_path(path)
-    if not result.plans:
-        from ..errors import InvalidInputError
-
-        raise InvalidInputError("result: expected an episode with at least one plan cycle, got none")
+    _require_plans(result)
     index = default_cycle(result) if index is None else int(index)
     if not -len(result.plans) <= index < len(result.plans):
         from ..errors import InvalidInputError
@@ -322,10 +326,7 @@ def plot_timespace_grid(
     """
     plt = style.pyplot()
     out = output_path(path)
-    if not result.plans:
-        from ..errors import InvalidInputError
-
-        raise InvalidInputError("result: expected an episode with at least one plan cycle, got none")
+    _require_plans(result)
     indices = timespace_cycles(result, n) if indices is None else [int(i) % len(result.plans) for i in indices]
     field = Field.msl() if field is None else field
     view = EpisodeView.of(result, robot_radius)

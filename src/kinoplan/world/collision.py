@@ -155,18 +155,10 @@ def _store_bernstein(p0, p1, p2, p3, p4, p5, p6, buf):
 
 
 @njit
-def _certified(buf, row):
-    """True when every Bernstein coefficient in ``buf[row]`` is > 0 (NaN is not)."""
-    for i in range(2, 9):
-        if not buf[row, i] > 0.0:
-            return False
-    return True
-
-
-@njit
-def _positive_but_last(buf, row):
-    """True when ``b_0 .. b_5`` in ``buf[row]`` are all > 0."""
-    for i in range(2, 8):
+def _positive(buf, row, stop):
+    """True when the Bernstein coefficients ``buf[row, 2:stop]`` are all > 0 (NaN is not):
+    ``stop = 9`` certifies the whole interval, ``stop = 8`` all but the last coefficient."""
+    for i in range(2, stop):
         if not buf[row, i] > 0.0:
             return False
     return True
@@ -263,11 +255,11 @@ def _earliest_nonpositive(buf, a0, h0, limit):
             return math.inf  # everything left on the stack lies further right
         if buf[top, 2] <= 0.0:
             return a  # exact: f(a) <= 0 and every earlier interval was certified
-        if _certified(buf, top):
+        if _positive(buf, top, 9):
             continue
         if buf[top, 8] < 0.0 and _sign_variations(buf, top) == 1:
             return _single_root(buf, top, a, h)  # exactly one root, f > 0 before it
-        if buf[top, 8] == 0.0 and _positive_but_last(buf, top):
+        if buf[top, 8] == 0.0 and _positive(buf, top, 8):
             return a + h  # f > 0 on [a, a + h) and f(a + h) = 0
         level = buf[top, 9]
         if h <= TIME_RESOLUTION or level >= MAX_LEVEL or top + 2 >= scratch:
@@ -306,7 +298,7 @@ def _field_first_contact(c, t_start, duration, field, buf, best):
                 continue
             sign = -1.0 if side == 0 else 1.0  # g = hi - x  or  g = x - lo
             _store_bernstein(sign * (x0 - bound), sign * x1, sign * x2, sign * x3, 0.0, 0.0, 0.0, buf)
-            if _certified(buf, 0):
+            if _positive(buf, 0, 9):
                 continue
             t = _earliest_nonpositive(buf, t_start, duration, best)
             if t < best:
@@ -377,7 +369,7 @@ def edge_first_contact(
         rad0 = piece_radius[j] + piece_growth[j] * s_o
         rad1 = piece_growth[j] * h
         _store_bernstein(p0 - rad0 * rad0, p1 - 2.0 * rad0 * rad1, p2 - rad1 * rad1, p3, p4, p5, p6, buf)
-        if _certified(buf, 0):
+        if _positive(buf, 0, 9):
             continue
         t = _earliest_nonpositive(buf, a, h, best)
         if t < best:
