@@ -36,6 +36,10 @@ _EXPORTS = {
     "SimConfig": "kinoplan.sim.config",
     "paper_scenario": "kinoplan.sim.scenarios",
     "OnlineConfig": "kinoplan.online.config",
+    "Navigator": "kinoplan.online.navigator",
+    "NavStatus": "kinoplan.online.navigator",
+    "Command": "kinoplan.online.navigator",
+    "RobotLimits": "kinoplan.limits",
     "run_episode": "kinoplan.online.loop",
     "make_planner": "kinoplan.online.planners",
 }

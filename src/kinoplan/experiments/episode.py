@@ -21,7 +21,6 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..online.config import OnlineConfig
 from ..online.loop import EpisodeResult, run_episode
-from ..online.planners import make_planner
 from ..planning.config import PlannerConfig
 from ..sim import PAPER_GOAL, paper_config, paper_scenario
 from ..sim.config import SimConfig
@@ -77,10 +76,10 @@ def episode(
     heading profile, synchronised with the translation, is exercised too.
     """
     sections = dict(sections or {})
-    planner_cfg = sections.get("planner", PlannerConfig())
+    online = sections.get("online", OnlineConfig())
+    planner_cfg = sections.get("planner", online.planner)  # planner settings live in OnlineConfig
     if tree_size is not None:
         planner_cfg = dataclasses.replace(planner_cfg, tree_size=tree_size)
-    online = sections.get("online", OnlineConfig())
     online = dataclasses.replace(
         online, clock=clock, planner=planner_cfg, tracker=sections.get("tracker", online.tracker)
     )
@@ -90,10 +89,16 @@ def episode(
     # so every planner meets the same episode for the same seed.
     sim_seed, planner_seed = np.random.SeedSequence(seed).spawn(2)
     sim = paper_scenario(np.random.default_rng(sim_seed), config=sim_cfg)
-    kwargs = {"keep_tree": True} if keep_tree and planner in ("kinoplan", "static-replan") else {}
-    backend = make_planner(planner, planner_cfg, np.random.default_rng(planner_seed), **kwargs)
     goal_pose = np.array([PAPER_GOAL[0], PAPER_GOAL[1], goal_heading])
-    return run_episode(sim, goal_pose, backend, online, progress=progress)
+    return run_episode(
+        sim,
+        goal_pose,
+        planner,
+        online,
+        rng=np.random.default_rng(planner_seed),
+        keep_tree=keep_tree,
+        progress=progress,
+    )
 
 
 def write_outputs(result: EpisodeResult, out: Path) -> Path:

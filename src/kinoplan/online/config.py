@@ -1,4 +1,5 @@
-"""Settings of the online planning-and-tracking loop (paper Table "Experiment Settings")."""
+"""Settings of the robot-facing runtime: the product default and the paper's preset (its
+"Experiment Settings" table)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,13 @@ from ..tracking.pi_tracker import TrackerConfig
 __all__ = ["OnlineConfig"]
 
 
+def _product_planner() -> PlannerConfig:
+    # r = 0.05 makes the cost nearly time (a 3 m/s² burst costs 0.45 s per second of it),
+    # so plans through cruise-speed states win over the slow single cubic; 150 nodes
+    # take ~2-4 ms here, well inside the 100 ms replanning period.
+    return PlannerConfig(tree_size=150, goal_bias=0.1, r=0.05)
+
+
 def _paper_planner() -> PlannerConfig:
     return PlannerConfig(tree_size=75, goal_bias=0.1, r=0.5)
 
@@ -24,101 +32,158 @@ def _online_tracker() -> TrackerConfig:
     return TrackerConfig(feedforward_lookahead=0.075)
 
 
+_PREDICTIONS = ("constant", "pursuit")
+
+
 @dataclass(frozen=True, kw_only=True)
 class OnlineConfig:
-    """How planner, tracker and simulator run together.
+    """How the :class:`~kinoplan.online.navigator.Navigator` plans and tracks, in one place.
+
+    ``OnlineConfig()`` is the product default: plans within the robot's limits by
+    construction, near time-optimal, replanned at 10 Hz *and* whenever the reference in
+    force is predicted to collide; ``OnlineConfig.paper()`` is the paper's experiment
+    (3 Hz, 75 nodes, r = 0.5, soft limits only), kept for ``kinoplan reproduce``.
 
     Attributes
     ----------
     f_control : float
-        Tracking rate [Hz] (paper: 60). The simulator steps at its own ``dt``; its rate
-        must be a whole multiple of ``f_control``.
+        Tracking rate [Hz] (paper: 60) of the episode runner; the Navigator itself runs at
+        whatever rate its caller ticks it. A simulator's rate must be a whole multiple.
     f_plan : float
-        Planning rate [Hz] (paper: 3).
+        Periodic replanning rate [Hz] (paper: 3; product: 10, which the ~2 ms planner
+        allows easily).
     clock : {"sim", "wall"}
-        ``"sim"``: deterministic; every plan is charged ``plan_latency`` of simulated time
-        (it is computed at ``t`` and takes effect at ``t + plan_latency``); the planner
-        stops by tree size only, never by the wall clock. ``"wall"``: real time, the
-        planner runs in its own thread beside the 60 Hz control loop with a wall-clock
-        budget of ``plan_latency``.
+        ``"sim"``: deterministic; a plan is computed synchronously in ``update`` and takes
+        effect ``plan_latency`` later (caller's time). ``"wall"``: the planner runs in a
+        worker process; ``update`` never waits for it, and the lead time of a request is
+        the measured reply latency.
     plan_latency : float
-        Time [s] from the snapshot a plan starts from to the moment it takes effect.
+        Time [s] from the snapshot a plan starts from to the moment it takes effect, on the
+        sim clock, and the first guess on the wall clock before latency has been measured.
         Each plan starts from the state the current reference predicts for that moment,
-        so consecutive plans join smoothly. 0.1 s covers the planner's compute time with
-        margin (median a few ms) and stays well inside the 1/3 s plan period.
+        so consecutive plans join smoothly.
     planner_process : bool
-        With the wall clock, run the planner in its own process (default), so that it
-        can never hold the control loop's interpreter lock; ``False`` runs it in a thread
-        of the control process (its compiled loop releases the GIL, its Python glue does
-        not).
+        With the wall clock, plan in a worker process (default), so the planner can never
+        hold the control loop's interpreter lock; ``False`` plans in a thread.
+    reply_deadline : float
+        Wall clock: a request not answered within this many seconds [s] means the worker
+        hangs; it is killed and restarted, and the robot follows its checked fallbacks.
     retry_effort : float
         When a cycle finds no plan, it asks once more with this many times the work
-        (tree size for the RRT*, samples for the sampler; 1 disables). The paper's 75
-        nodes take ~1 ms here, so a 300-node retry fits easily in the latency budget and
-        turns most "no solution" cycles, which in traffic end in a fallback, into plans.
+        (tree size, samples); 1 disables.
     max_late : float
-        A plan that arrives (wall clock) more than this after its effect time is stale
-        and dropped [s]; the robot keeps its last safe reference.
+        A plan that arrives more than this after its effect time is stale and dropped [s].
     deviation_replan : float
-        If the robot is farther than this from its reference [m], the next plan starts
-        from the measured state instead of the reference's prediction.
+        If the robot is farther than this from its reference [m], replan at once, from the
+        measured state instead of the reference's prediction.
     horizon_check : float
-        When a plan fails, the current reference is kept only if it is free of contact
-        for this long past the effect time [s] (against the new snapshot); otherwise the
-        robot brakes.
+        Fallback candidates (keep, partial plan, brake, dodges) are checked for contact
+        this long past the effect time [s] against the newest observation.
+    event_replan : bool
+        Check the reference in force against the newest observation at every tick and
+        replan at once when it predicts contact within ``contact_horizon`` (beyond the
+        paper, whose planner only ran on its clock).
+    contact_horizon : float
+        [s] See ``event_replan``.
+    min_replan_interval : float
+        Event-triggered replans are at least this far apart [s].
+    evasion : bool
+        When no plan solves, also consider dodges (maximum-acceleration swerves to either
+        side, backwards, ahead) beside keep, partial plan and braking, and take the
+        candidate whose first contact is latest. ``False`` keeps the earlier fallbacks.
     brake_decel : float
-        Deceleration of the fallback braking motion [m/s²].
+        Deceleration of the braking fallback [m/s²] (capped at the robot's max_accel).
     safety_margin : float
-        Added to every obstacle's radius when planning [m]: room for tracking error
-        (a few cm with the look-ahead tracker) and the 60 Hz sampling of commands.
+        Added to every obstacle's radius when planning [m].
     uncertainty_growth : float
         Planning radius growth with prediction time [m/s] (the paper's future work on
-        uncertainty): other robots do not keep a constant velocity, and the error of
-        that prediction grows with how far ahead it is used. 0.25 m/s covers a robot
-        braking or swerving at ~1 m/s² over the 1/3 s until the next plan, with margin
-        for the second after it, and still lets the planner pass between robots.
+        uncertainty).
     growth_limit : float
-        The growth stops at this many extra metres [m]: predictions seconds ahead are
-        replanned long before they matter, and an ever-growing disc would wall off the
-        goal (the planner then finds no solution and the robot stops in traffic).
-    rotation_max_rate, rotation_max_accel : float
-        Heading profile limits (paper: 0.75 rad/s, 0.75 rad/s²).
+        The growth stops at this many extra metres [m].
+    prediction : {"constant", "pursuit"}
+        Obstacle motion model: ``"constant"`` velocity (paper eqs. 3-4) for every robot,
+        or ``"pursuit"``: robots seen steering at us for a while are predicted to keep
+        heading for where we are (a chaser), the rest at constant velocity.
+    respect_limits : bool
+        Plan within the Navigator's :class:`~kinoplan.RobotLimits` (hard limits, edges
+        fitted by construction). ``False`` is the paper's soft limit through ``r`` alone.
+    speed_reserve, accel_reserve : float
+        Fractions of the robot's ``max_speed`` / ``max_accel`` the plan may use; the rest
+        is headroom for the tracker's feedback.
+    cruise_seeds : bool
+        Seed every plan with the straight accelerate-cruise-brake profile to the goal
+        (rest to rest at the reserved limits), so the near-time-optimal route is in the
+        tree whenever it is free.
+    rotation_max_rate, rotation_max_accel : float or None
+        Heading profile limits [rad/s, rad/s²] (paper: 0.75, 0.75); ``None`` uses the
+        robot's limits.
     sync_rotation : bool
-        Stretch the heading profile to end with the translation (the paper's future work
-        on synchronising rotation), instead of turning as fast as possible.
+        Stretch the heading profile to end with the translation.
     goal_tolerance, goal_speed_tolerance : float
         The goal counts as reached within this distance [m] and below this speed [m/s].
     max_time : float
-        Episode time limit [s].
+        Episode time limit [s] of the episode runner.
     settle_time : float
-        Keep simulating this long after the goal is reached [s] (shows it stays).
+        The episode runner keeps simulating this long after the goal is reached [s].
     planner, tracker : PlannerConfig, TrackerConfig
-        Their own settings (paper defaults: tree size 75, p = 0.1, r = 0.5; a_P = 3, a_I = 5;
-        the tracker reads its feed-forward 75 ms ahead to cover actuator lag).
+        Their own settings. The product planner uses r = 0.05 and 150 nodes; the paper's
+        75 nodes, p = 0.1, r = 0.5. The tracker reads its feed-forward 75 ms ahead.
     """
 
     f_control: float = 60.0
-    f_plan: float = 3.0
+    f_plan: float = 10.0
     clock: str = "sim"
-    plan_latency: float = 0.1
+    plan_latency: float = 0.05
     max_late: float = 0.1
+    reply_deadline: float = 0.5
     retry_effort: float = 4.0
     planner_process: bool = True
-    deviation_replan: float = 0.5
+    deviation_replan: float = 0.3
     horizon_check: float = 1.5
+    event_replan: bool = True
+    contact_horizon: float = 1.5
+    min_replan_interval: float = 0.05
+    evasion: bool = True
     brake_decel: float = 3.0
     safety_margin: float = 0.1
     uncertainty_growth: float = 0.25
     growth_limit: float = 0.3
-    rotation_max_rate: float = 0.75
-    rotation_max_accel: float = 0.75
+    prediction: str = "pursuit"
+    respect_limits: bool = True
+    speed_reserve: float = 0.95
+    accel_reserve: float = 0.85
+    cruise_seeds: bool = True
+    rotation_max_rate: float | None = None
+    rotation_max_accel: float | None = None
     sync_rotation: bool = True
     goal_tolerance: float = 0.15
     goal_speed_tolerance: float = 0.3
     max_time: float = 40.0
     settle_time: float = 0.5
-    planner: PlannerConfig = field(default_factory=_paper_planner)
+    planner: PlannerConfig = field(default_factory=_product_planner)
     tracker: TrackerConfig = field(default_factory=_online_tracker)
+
+    @classmethod
+    def paper(cls, **overrides) -> OnlineConfig:
+        """The paper's online experiment (its "Experiment Settings" table): 3 Hz planning,
+        75 nodes, p = 0.1, r = 0.5, heading limits 0.75 rad/s and 0.75 rad/s², soft
+        limits only, constant-velocity prediction, planning on the clock only, and the
+        earlier fallbacks (keep, partial, brake). ``overrides`` replace fields."""
+        base = dict(
+            f_plan=3.0,
+            plan_latency=0.1,
+            deviation_replan=0.5,
+            event_replan=False,
+            evasion=False,
+            prediction="constant",
+            respect_limits=False,
+            cruise_seeds=False,
+            rotation_max_rate=0.75,
+            rotation_max_accel=0.75,
+            planner=_paper_planner(),
+        )
+        base.update(overrides)
+        return cls(**base)
 
     def __post_init__(self):
         for name in (
@@ -126,26 +191,36 @@ class OnlineConfig:
             "f_plan",
             "plan_latency",
             "max_late",
+            "reply_deadline",
             "deviation_replan",
             "horizon_check",
+            "contact_horizon",
             "brake_decel",
-            "rotation_max_rate",
-            "rotation_max_accel",
             "goal_tolerance",
             "goal_speed_tolerance",
             "max_time",
         ):
             object.__setattr__(self, name, positive_float(getattr(self, name), name))
-        for name in ("settle_time", "safety_margin", "uncertainty_growth", "growth_limit"):
+        for name in ("settle_time", "safety_margin", "uncertainty_growth", "growth_limit", "min_replan_interval"):
             object.__setattr__(self, name, nonnegative_float(getattr(self, name), name))
+        for name in ("rotation_max_rate", "rotation_max_accel"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, positive_float(getattr(self, name), name))
+        for name in ("speed_reserve", "accel_reserve"):
+            value = positive_float(getattr(self, name), name)
+            if value > 1.0:
+                raise InvalidInputError(f"{name}: expected a fraction in (0, 1], got {value}")
+            object.__setattr__(self, name, value)
+        for name in ("planner_process", "event_replan", "evasion", "respect_limits", "cruise_seeds", "sync_rotation"):
+            if not isinstance(getattr(self, name), bool):
+                raise InvalidInputError(f"{name}: expected True or False, got {getattr(self, name)!r}")
         object.__setattr__(self, "retry_effort", positive_float(self.retry_effort, "retry_effort"))
         if self.clock not in ("sim", "wall"):
             raise InvalidInputError(f"clock: expected 'sim' or 'wall', got {self.clock!r}")
+        if self.prediction not in _PREDICTIONS:
+            raise InvalidInputError(f"prediction: expected one of {_PREDICTIONS}, got {self.prediction!r}")
         if self.f_plan > self.f_control:
             raise InvalidInputError(f"f_plan: expected at most f_control = {self.f_control} Hz, got {self.f_plan}")
-        ratio = self.f_control / self.f_plan
-        if abs(ratio - round(ratio)) > 1e-9:
-            raise InvalidInputError(f"f_plan: expected f_control / f_plan to be a whole number, got {ratio:g}")
         if self.plan_latency >= 1.0 / self.f_plan + 1e-12:
             raise InvalidInputError(
                 f"plan_latency: expected less than the plan period {1.0 / self.f_plan:.4g} s, got {self.plan_latency}"
@@ -162,11 +237,6 @@ class OnlineConfig:
         return 1.0 / self.f_control
 
     @property
-    def plan_every(self) -> int:
-        """Control ticks per plan cycle."""
-        return round(self.f_control / self.f_plan)
-
-    @property
-    def latency_ticks(self) -> int:
-        """Control ticks from a snapshot to its plan's effect (``plan_latency`` rounded up)."""
-        return max(1, math.ceil(self.plan_latency * self.f_control - 1e-9))
+    def plan_period(self) -> float:
+        """Seconds between periodic plans."""
+        return 1.0 / self.f_plan

@@ -16,8 +16,6 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from dataclasses import dataclass
-from typing import Any, Protocol
 
 import numpy as np
 
@@ -26,6 +24,7 @@ from ..planning.config import PlannerConfig
 from ..trajectory import Trajectory
 from ..world.obstacles import MovingCircle
 from ..world.world import World
+from .protocol import Planner, PlanReply, PlanRequest
 
 __all__ = [
     "PLANNERS",
@@ -37,45 +36,6 @@ __all__ = [
     "StaticReplanPlanner",
     "make_planner",
 ]
-
-
-@dataclass(frozen=True)
-class PlanRequest:
-    """What a planner is asked, in the snapshot's time frame (``t = 0`` at the snapshot).
-
-    ``budget`` is a wall-clock allowance [s] or ``None`` (stop by tree size only, as the
-    deterministic sim clock requires). ``effort`` scales the planner's work (tree size,
-    number of samples) for a second attempt after a failure.
-    """
-
-    world: World
-    start: np.ndarray
-    start_time: float
-    goal: np.ndarray
-    previous: Trajectory | None = None
-    budget: float | None = None
-    effort: float = 1.0  # multiplies the planner's work (tree size, samples) on a retry
-
-
-@dataclass(frozen=True)
-class PlanReply:
-    """A planner's answer. ``trajectory`` starts at ``request.start_time`` (snapshot frame)
-    when ``solved``; when not, ``partial`` may carry checked progress towards the goal (the
-    online loop ranks it against keeping the old plan and braking)."""
-
-    solved: bool
-    status: str
-    trajectory: Trajectory | None
-    compute_ms: float
-    cost: float = float("nan")
-    tree: Any = None
-    partial: Trajectory | None = None
-
-
-class Planner(Protocol):
-    name: str
-
-    def __call__(self, request: PlanRequest) -> PlanReply: ...
 
 
 class KinoplanPlanner:
@@ -108,6 +68,12 @@ class KinoplanPlanner:
         config = self.config
         if request.effort != 1.0:
             config = dataclasses.replace(config, tree_size=max(2, round(config.tree_size * request.effort)))
+        if request.max_speed < config.max_speed or request.max_accel < config.max_accel:
+            config = dataclasses.replace(
+                config,
+                max_speed=min(config.max_speed, request.max_speed),
+                max_accel=min(config.max_accel, request.max_accel),
+            )
         t = time.perf_counter()
         result = plan(
             self._world(request),
@@ -118,6 +84,7 @@ class KinoplanPlanner:
             start_time=request.start_time,
             termination=termination,
             previous=request.previous,
+            seeds=request.seeds,
         )
         ms = (time.perf_counter() - t) * 1e3
         return PlanReply(

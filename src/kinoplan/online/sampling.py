@@ -23,7 +23,7 @@ import numpy as np
 from ..dynamics.double_integrator import solve_tau
 from ..planning.config import PlannerConfig
 from ..trajectory import Trajectory, hermite_coeffs
-from .planners import PlanReply, PlanRequest
+from .protocol import PlanReply, PlanRequest
 
 __all__ = ["SamplingPlanner"]
 

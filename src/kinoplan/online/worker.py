@@ -1,24 +1,40 @@
-"""Run a planner back end in its own process (for the wall-clock loop).
+"""Planning off the control thread, for the wall clock: a worker that cannot strand the robot.
 
-In one process, a planner thread competes with the 60 Hz control loop for the GIL: its
-Python glue (building worlds, results and trajectories) and any lazy loading of compiled
-code can hold the interpreter for milliseconds. In its own process the planner cannot
-delay a control tick at all; only a small request (the world snapshot, two states) and
-the reply (the plan's arrays) cross the pipe, about a millisecond each way.
+In one process a planner thread competes with the control loop for the GIL (its Python
+glue, lazy loading of compiled code). In its own process it cannot delay a control tick
+at all; a request (the world snapshot, two states) and a reply (the plan's arrays) cross a
+pipe in about a millisecond each way.
 
-:class:`ProcessPlanner` wraps any picklable back end and satisfies the same ``Planner``
-protocol, so the loop is unchanged. If the worker dies, the call returns an unsolved
-reply with status ``WORKER_DIED`` and the loop's fallbacks keep the robot safe.
+:class:`PlannerWorker` is asynchronous: :meth:`~PlannerWorker.submit` hands over a request
+and returns at once, :meth:`~PlannerWorker.poll` returns the reply when there is one and
+never blocks. It watches its child:
+
+* **start-up** is never waited for: until the child reports ready, ``submit`` refuses;
+* **a reply deadline**: a request unanswered after ``deadline`` seconds means the child
+  hangs (SIGSTOP, a deadlock, an endless loop); it is killed with SIGKILL and restarted;
+* **death** (a crash, an OOM kill, ``os._exit``) is noticed at the next ``poll`` and the
+  child is restarted, with a back-off after repeated failures;
+* :meth:`~PlannerWorker.close` asks the child to stop, then kills it: a stopped or hung
+  child can never keep the process from exiting.
+
+Meanwhile the :class:`~kinoplan.online.navigator.Navigator` keeps the robot on checked
+references and fallbacks; it never waits for the worker.
+
+:class:`ThreadWorker` has the same face for ``planner_process=False`` (a hung thread
+cannot be killed; it is abandoned and replaced).
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
+import queue
+import threading
 import time
+import weakref
 
-from .planners import Planner, PlanReply, PlanRequest
+from .protocol import Planner, PlanReply, PlanRequest
 
-__all__ = ["ProcessPlanner"]
+__all__ = ["PlannerWorker", "ProcessPlanner", "ThreadWorker"]
 
 
 def _serve(planner, conn) -> None:  # pragma: no cover - runs in the child process
@@ -28,66 +44,317 @@ def _serve(planner, conn) -> None:  # pragma: no cover - runs in the child proce
     while True:
         try:
             request = conn.recv()
-        except EOFError:
+        except (EOFError, OSError):
             return
         if request is None:
             return
+        tick = time.perf_counter()
         try:
             reply = planner(request)
         except Exception as exc:  # reported as a status, like in-process failures
             reply = PlanReply(
-                solved=False, status=f"EXCEPTION:{type(exc).__name__}", trajectory=None, compute_ms=float("nan")
+                solved=False,
+                status=f"EXCEPTION:{type(exc).__name__}",
+                trajectory=None,
+                compute_ms=(time.perf_counter() - tick) * 1e3,
             )
+        if reply is None or not isinstance(reply, PlanReply):
+            reply = PlanReply(solved=False, status="BAD_REPLY", trajectory=None, compute_ms=float("nan"))
         conn.send(reply)
 
 
-class ProcessPlanner:
-    """A planner back end served by a child process (``spawn`` start method).
+def _kill(proc) -> None:
+    if proc is not None and proc.is_alive():
+        proc.kill()  # SIGKILL also ends a stopped process
+        proc.join(timeout=2.0)
+
+
+class PlannerWorker:
+    """A planner back end served asynchronously by a child process (``spawn``).
 
     Parameters
     ----------
     planner : Planner
-        Any picklable back end; it is copied into the child, so its state (e.g. its rng)
-        lives on there.
-    timeout : float
-        Seconds to wait for the child to start (it loads the compiled kernels).
+        Any picklable back end; each (re)start gets a copy of it as it was given.
+    deadline : float
+        Seconds a request may take before the child counts as hung [s].
+    start_timeout : float
+        Seconds the child may take to report ready (it loads, or on a cold cache
+        compiles, the planner's kernels) before it counts as hung [s].
+
+    Attributes
+    ----------
+    restarts : int
+        How many times the child was replaced.
     """
 
-    def __init__(self, planner: Planner, *, timeout: float = 120.0):
+    def __init__(self, planner: Planner, *, deadline: float = 0.5, start_timeout: float = 60.0):
         self.name = getattr(planner, "name", type(planner).__name__)
-        ctx = mp.get_context("spawn")
-        self._conn, child = ctx.Pipe()
-        self._proc = ctx.Process(target=_serve, args=(planner, child), name=f"kinoplan-{self.name}", daemon=True)
-        self._proc.start()
-        child.close()
-        try:
-            ready = self._conn.poll(timeout) and self._conn.recv() == "ready"
-        except (EOFError, OSError):
-            ready = False
-        if not ready:
-            self.close()
-            raise RuntimeError(f"planner worker for {self.name!r} did not start (within {timeout} s)")
+        self._planner = planner
+        self.deadline = float(deadline)
+        self.start_timeout = float(start_timeout)
+        self._ctx = mp.get_context("spawn")
+        self._proc = None
+        self._conn = None
+        self._ready = False
+        self._busy_since: float | None = None
+        self._started_at = 0.0
+        self._next_start = 0.0
+        self._failures = 0
+        self.restarts = 0
+        self.events: list[str] = []
+        self._closed = False
+        self._start()
+        self._finalizer = weakref.finalize(self, PlannerWorker._finalize, self._proc_box)
 
-    def __call__(self, request: PlanRequest) -> PlanReply:
-        tick = time.perf_counter()
+    # The finalizer must not hold ``self``; it kills whatever child is current.
+    @property
+    def _proc_box(self) -> list:
+        if not hasattr(self, "_box"):
+            self._box = [None]
+        return self._box
+
+    @staticmethod
+    def _finalize(box) -> None:
+        _kill(box[0])
+
+    def _start(self) -> None:
+        conn, child = self._ctx.Pipe()
+        proc = self._ctx.Process(target=_serve, args=(self._planner, child), name=f"kinoplan-{self.name}", daemon=True)
+        proc.start()
+        child.close()
+        self._proc, self._conn = proc, conn
+        self._proc_box[0] = proc
+        self._ready = False
+        self._busy_since = None
+        self._started_at = time.monotonic()
+
+    def _restart(self, why: str) -> None:
+        self.events.append(why)
+        _kill(self._proc)
+        if self._conn is not None:
+            self._conn.close()
+        self._proc, self._conn = None, None
+        self._proc_box[0] = None
+        self._failures += 1
+        self.restarts += 1
+        # Back off after repeated failures (a child that dies at start-up must not spin).
+        self._next_start = time.monotonic() + min(0.05 * 2 ** min(self._failures, 6), 2.0)
+
+    def _watch(self) -> None:
+        """Notice death, a hang or a finished start-up; restart when due."""
+        now = time.monotonic()
+        if self._proc is None:
+            if not self._closed and now >= self._next_start:
+                self._start()
+            return
+        if not self._proc.is_alive():
+            self._restart("died")
+            return
+        if not self._ready:
+            try:
+                if self._conn.poll():
+                    self._ready = self._conn.recv() == "ready"
+            except (EOFError, OSError):
+                self._restart("died")
+                return
+            if not self._ready and now - self._started_at > self.start_timeout:
+                self._restart("start_timeout")
+            return
+        if self._busy_since is not None and now - self._busy_since > self.deadline:
+            self._restart("hung")
+
+    @property
+    def ready(self) -> bool:
+        """Whether a request can be submitted now."""
+        self._watch()
+        return self._ready and self._busy_since is None
+
+    @property
+    def busy(self) -> bool:
+        return self._busy_since is not None
+
+    def submit(self, request: PlanRequest) -> bool:
+        """Hand ``request`` to the child; ``False`` if it is not ready or still busy."""
+        if self._closed or not self.ready:
+            return False
         try:
             self._conn.send(request)
-            reply = self._conn.recv()
-        except (EOFError, BrokenPipeError, OSError):
-            return PlanReply(
-                solved=False, status="WORKER_DIED", trajectory=None, compute_ms=(time.perf_counter() - tick) * 1e3
-            )
+        except (BrokenPipeError, OSError):
+            self._restart("died")
+            return False
+        self._busy_since = time.monotonic()
+        return True
+
+    def poll(self) -> PlanReply | None:
+        """The reply to the request in flight, if it has arrived; never blocks.
+
+        A request lost with its child (death or hang) yields an unsolved reply whose
+        status is ``WORKER_DIED`` or ``WORKER_HUNG``, once.
+        """
+        if self._busy_since is None:
+            self._watch()
+            return None
+        try:
+            if self._conn.poll():
+                reply = self._conn.recv()
+                self._busy_since = None
+                self._failures = 0
+                return reply
+        except (EOFError, OSError):
+            pass
+        alive = self._proc.is_alive()
+        hung = time.monotonic() - self._busy_since > self.deadline
+        if alive and not hung:
+            return None
+        waited = (time.monotonic() - self._busy_since) * 1e3
+        self._restart("died" if not alive else "hung")
+        status = "WORKER_DIED" if not alive else "WORKER_HUNG"
+        return PlanReply(solved=False, status=status, trajectory=None, compute_ms=waited)
+
+    def close(self) -> None:
+        """Stop the child for certain: ask, wait briefly, then SIGKILL."""
+        if self._closed:
+            return
+        self._closed = True
+        proc, conn = self._proc, self._conn
+        if conn is not None:
+            try:
+                conn.send(None)
+            except (BrokenPipeError, OSError):
+                pass
+        if proc is not None:
+            proc.join(timeout=0.5)
+            _kill(proc)
+        if conn is not None:
+            conn.close()
+        self._proc = self._conn = None
+        self._proc_box[0] = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    @property
+    def pid(self) -> int | None:
+        return None if self._proc is None else self._proc.pid
+
+
+class ThreadWorker:
+    """The same face as :class:`PlannerWorker`, planning in a thread of this process."""
+
+    def __init__(self, planner: Planner, *, deadline: float = 0.5, start_timeout: float = 60.0):
+        self.name = getattr(planner, "name", type(planner).__name__)
+        self._planner = planner
+        self.deadline = float(deadline)
+        self.restarts = 0
+        self.events: list[str] = []
+        self._closed = False
+        self._busy_since: float | None = None
+        self._start()
+
+    def _start(self) -> None:
+        self._inbox: queue.Queue = queue.Queue()
+        self._outbox: queue.Queue = queue.Queue()
+        inbox, outbox, planner = self._inbox, self._outbox, self._planner
+
+        def run():
+            while True:
+                request = inbox.get()
+                if request is None:
+                    return
+                tick = time.perf_counter()
+                try:
+                    reply = planner(request)
+                except Exception as exc:
+                    reply = PlanReply(
+                        solved=False,
+                        status=f"EXCEPTION:{type(exc).__name__}",
+                        trajectory=None,
+                        compute_ms=(time.perf_counter() - tick) * 1e3,
+                    )
+                outbox.put(reply)
+
+        self._thread = threading.Thread(target=run, name=f"kinoplan-{self.name}", daemon=True)
+        self._thread.start()
+
+    @property
+    def ready(self) -> bool:
+        return not self._closed and self._busy_since is None
+
+    @property
+    def busy(self) -> bool:
+        return self._busy_since is not None
+
+    def submit(self, request: PlanRequest) -> bool:
+        if not self.ready:
+            return False
+        self._inbox.put(request)
+        self._busy_since = time.monotonic()
+        return True
+
+    def poll(self) -> PlanReply | None:
+        if self._busy_since is None:
+            return None
+        try:
+            reply = self._outbox.get_nowait()
+        except queue.Empty:
+            if time.monotonic() - self._busy_since <= self.deadline:
+                return None
+            waited = (time.monotonic() - self._busy_since) * 1e3
+            self.events.append("hung")
+            self.restarts += 1
+            self._inbox.put(None)  # if it ever wakes up, it stops
+            self._start()
+            self._busy_since = None
+            return PlanReply(solved=False, status="WORKER_HUNG", trajectory=None, compute_ms=waited)
+        self._busy_since = None
         return reply
 
     def close(self) -> None:
-        try:
-            self._conn.send(None)
-        except (BrokenPipeError, OSError):
-            pass
-        self._proc.join(timeout=2.0)
-        if self._proc.is_alive():
-            self._proc.terminate()
-        self._conn.close()
+        if not self._closed:
+            self._closed = True
+            self._inbox.put(None)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class ProcessPlanner:
+    """A synchronous wrapper: the ``Planner`` protocol served by a :class:`PlannerWorker`.
+
+    Each call waits for the child's reply (start-up included, up to ``timeout``); a child
+    that dies or hangs makes the call return an unsolved reply (``WORKER_DIED`` /
+    ``WORKER_HUNG``), and the next call gets a fresh child.
+    """
+
+    def __init__(self, planner: Planner, *, timeout: float = 120.0, deadline: float = 30.0):
+        self.name = getattr(planner, "name", type(planner).__name__)
+        self.timeout = float(timeout)
+        self._worker = PlannerWorker(planner, deadline=deadline, start_timeout=timeout)
+
+    def __call__(self, request: PlanRequest) -> PlanReply:
+        tick = time.perf_counter()
+        end = time.monotonic() + self.timeout
+        while not self._worker.submit(request):
+            if time.monotonic() > end:
+                return PlanReply(
+                    solved=False, status="WORKER_DIED", trajectory=None, compute_ms=(time.perf_counter() - tick) * 1e3
+                )
+            time.sleep(0.005)
+        while True:
+            reply = self._worker.poll()
+            if reply is not None:
+                return reply
+            time.sleep(0.0005)
+
+    def close(self) -> None:
+        self._worker.close()
 
     def __enter__(self):
         return self

@@ -61,6 +61,7 @@ def plan(
     start_time: float = 0.0,
     termination: Termination | None = None,
     previous: PlanResult | Trajectory | None = None,
+    seeds=None,
 ) -> PlanResult:
     """Plan a collision-free, dynamically feasible trajectory from ``start`` to ``goal``.
 
@@ -92,6 +93,9 @@ def plan(
         after ``start_time`` are inserted first, as ordinary states: each gets the best
         free parent in the new tree, so the old route is re-timed and re-checked from the
         new start (and dropped where it no longer fits).
+    seeds : array_like, shape (M, 4), optional, keyword-only
+        More states to insert first, after the previous plan's knots, in the same way
+        (e.g. the corners of a straight accelerate-cruise-brake profile to the goal).
 
     Returns
     -------
@@ -144,7 +148,12 @@ def plan(
         return run.finish(PlanStatus.SOLVED, "direct")
     if config.try_direct and run.direct():
         return run.finish(PlanStatus.SOLVED, "direct")
+    extra = np.empty((0, 4)) if seeds is None else as_states(seeds, "seeds").reshape(-1, 4)
+    if seeds is not None and np.asarray(seeds).shape[-1:] != (4,):
+        raise InvalidInputError(f"seeds: expected states of shape (M, 4), got shape {np.asarray(seeds).shape}")
     seeds = _seeds(previous, start_time, goal, config) if config.reuse_previous else np.empty((0, 4))
+    if extra.shape[0]:
+        seeds = np.ascontiguousarray(np.concatenate([seeds, extra])[: max(config.tree_size - 1, 0)])
     stopped_by = run.grow(gen, seeds, termination)
     return run.finish(PlanStatus.SOLVED if run.goal_reached else PlanStatus.NO_SOLUTION, stopped_by)
 

@@ -1,0 +1,857 @@
+r"""The robot-facing runtime: observations in, body-frame commands out.
+
+:class:`Navigator` is the paper's concurrent planning-and-tracking system (its §III-E and
+figure "Online Computation") as one object that any robot loop can own: a real robot's
+60 Hz loop, a ROS node, someone else's simulator, or kinoplan's own episode runner. The
+caller owns the loop and the clock; at every control tick it passes the measured pose and
+velocity and the observed obstacles, and sends the returned command to its base.
+
+What happens in one :meth:`Navigator.update`
+--------------------------------------------
+1. **Observe.** Obstacle rows are taken as they are, or, from perception without
+   velocities, estimated per id (:class:`~kinoplan.online.observation.ObstacleTracker`).
+   Robots that keep heading at us are flagged as pursuers.
+2. **Adopt** a plan whose effect time has come (replacing the reference atomically).
+3. **Check** the reference in force against the newest observation (exact time-space
+   first contact over ``contact_horizon``), and the robot's deviation from it.
+4. **Replan** when the period is up, when contact is predicted, or when the robot has
+   deviated. A plan starts at its *effect time* ``t_e`` from the state the current
+   reference predicts for ``t_e`` (or, after a deviation, from the measured motion), so
+   consecutive references join smoothly. On the sim clock the plan is computed now and
+   takes effect ``plan_latency`` later; on the wall clock it is sent to a worker process
+   with the measured latency as lead, and the reply is picked up by a later tick.
+5. **Fall back** when a plan fails: rank keep / partial / brake / dodges
+   (:mod:`kinoplan.online.safety`) by their first contact against the newest prediction.
+   When the reference is predicted to collide before any new plan could take effect,
+   the same ranking runs at once, on this tick.
+6. **Track** the reference with the PI tracker (paper §III-D, Liu et al.) and return the
+   command, saturated at the robot's limits.
+
+Nothing here imports a simulator; :func:`kinoplan.online.loop.run_episode` drives
+kinoplan's own simulator through these same calls.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from enum import Enum
+from typing import Any
+
+import numpy as np
+
+from .._validation import as_array, describe, finite_float
+from ..dynamics.rotation import rotation_profile
+from ..errors import InvalidInputError
+from ..limits import RobotLimits
+from ..tracking.pi_tracker import PITracker
+from ..tracking.reference import ConstantHeading, PoseReference, wrap_angle
+from ..trajectory import Trajectory
+from ..world.field import Field
+from ..world.obstacles import MovingCircle
+from ..world.world import World
+from . import safety
+from .config import OnlineConfig
+from .observation import ObstacleTracker
+from .prediction import inflate, observed_world
+from .protocol import Planner, PlanReply, PlanRequest
+from .safety import Action
+
+__all__ = ["Command", "NavStatus", "Navigator", "PlanRecord"]
+
+
+class NavStatus(Enum):
+    """What the robot is doing, as reported with every :class:`Command`."""
+
+    IDLE = "idle"  # no goal: the command is zero
+    PLANNING = "planning"  # a goal, but no plan yet (wall clock: the worker is starting)
+    DRIVING = "driving"  # following a plan (or the planner's partial plan)
+    ARRIVED = "arrived"  # at the goal, holding it
+    BRAKING = "braking"  # fallback: braking to rest
+    EVADING = "evading"  # fallback: a dodge away from a predicted contact
+
+
+@dataclass(frozen=True, slots=True)
+class Command:
+    """The runtime's answer to one tick.
+
+    Attributes
+    ----------
+    t : float
+        The tick's time [s] (the caller's clock).
+    body : (3,) array
+        ``[u, v, r]``: body-frame velocity command (m/s, m/s, rad/s), paper eq. 1.
+    world : (3,) array
+        ``[vx, vy, ω]``: the same in the world frame.
+    status : NavStatus
+    """
+
+    t: float
+    body: np.ndarray
+    world: np.ndarray
+    status: NavStatus
+
+
+@dataclass
+class PlanRecord:
+    """One plan cycle. Times are in the caller's clock [s].
+
+    Attributes
+    ----------
+    t_snapshot, t_effect : float
+        The observation it planned from, and when its result takes over.
+    status : str
+        The planner's status (``"SOLVED"``, ``"NO_SOLUTION"``, ``"INVALID_START"``, ...),
+        or a worker status (``"WORKER_DIED"``, ``"WORKER_HUNG"``).
+    compute_ms : float
+        Planner time (wall clock: request to reply).
+    action : Action
+        What was adopted: a NEW plan, or a fallback (KEEP, PARTIAL, BRAKE, DODGE), or LATE.
+    reason : str
+        Why it ran: ``"periodic"``, ``"contact"``, ``"deviation"``, ``"start"``, ``"goal"``.
+    trajectory : Trajectory or None
+        The translation adopted (caller's time base), if any.
+    obstacles : (K, 5) array
+        The observation planned against (x, y, vx, vy, radius at ``t_snapshot``).
+    pursuers : (K,) bool array
+    tree : PlanTree or None
+        The planner's tree when it keeps one (``keep_tree``).
+    applied_at : float or None
+        When it took effect.
+    """
+
+    t_snapshot: float
+    t_effect: float
+    status: str
+    compute_ms: float
+    action: Action
+    reason: str
+    trajectory: Trajectory | None
+    obstacles: np.ndarray
+    pursuers: np.ndarray
+    tree: Any = None
+    applied_at: float | None = None
+
+
+@dataclass
+class _Pending:
+    record: PlanRecord
+    heading_from: float  # heading profile starts at t_effect
+
+
+@dataclass
+class _InFlight:
+    t_snapshot: float
+    t_effect: float
+    reason: str
+    start: np.ndarray
+    request: PlanRequest
+    obstacles: np.ndarray
+    pursuers: np.ndarray
+    world_bare: World
+    sent_wall: float = field(default_factory=time.perf_counter)
+
+
+def _obstacle_rows(obstacles, obstacle_ids, name: str = "obstacles"):
+    """(rows (K, 5) or None, positions (K, 2), radii (K,), ids or None) from the accepted
+    forms; rows is None when velocities must be estimated."""
+    if obstacles is None:
+        return np.zeros((0, 5)), np.zeros((0, 2)), np.zeros(0), None
+    if isinstance(obstacles, (list, tuple)) and obstacles and isinstance(obstacles[0], MovingCircle):
+        for k, ob in enumerate(obstacles):
+            if not isinstance(ob, MovingCircle):
+                raise InvalidInputError(f"{name}[{k}]: expected a kinoplan.MovingCircle, got {describe(ob)}")
+        rows = np.array([[*ob.position, *ob.velocity, ob.radius] for ob in obstacles], dtype=np.float64)
+        return rows, rows[:, :2], rows[:, 4], None
+    arr = as_array(obstacles, name)
+    if arr.size == 0:
+        arr = arr.reshape(0, 5)
+    if arr.ndim != 2 or arr.shape[1] not in (3, 5):
+        raise InvalidInputError(
+            f"{name}: expected shape (K, 5) rows x, y, vx, vy, radius, or (K, 3) rows x, y, radius "
+            f"with obstacle_ids, got shape {arr.shape}"
+        )
+    if np.any(arr[:, -1] < 0.0):
+        raise InvalidInputError(f"{name}: expected radii >= 0 in the last column, got {arr[:, -1].min()!r}")
+    if arr.shape[1] == 3:
+        if obstacle_ids is None:
+            raise InvalidInputError(
+                f"obstacle_ids: expected ids (K,) for obstacles without velocities (shape {arr.shape}), got None"
+            )
+        return None, arr[:, :2], arr[:, 2], obstacle_ids
+    return arr, arr[:, :2], arr[:, 4], obstacle_ids
+
+
+def _ids(obstacle_ids, k: int) -> list[int]:
+    if obstacle_ids is None:
+        return list(range(k))
+    try:
+        ids = [int(i) for i in obstacle_ids]
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"obstacle_ids: expected {k} integers, got {describe(obstacle_ids)}") from None
+    if len(ids) != k:
+        raise InvalidInputError(f"obstacle_ids: expected {k} ids (one per obstacle row), got {len(ids)}")
+    if len(set(ids)) != k:
+        raise InvalidInputError(f"obstacle_ids: expected distinct ids, got {ids}")
+    return ids
+
+
+def cruise_seeds(start: np.ndarray, goal: np.ndarray, max_speed: float, max_accel: float) -> np.ndarray:
+    """The corners of the straight accelerate-cruise-brake profile from ``start`` to a
+    ``goal`` at rest: the state where acceleration ends and where braking begins.
+
+    With hard limits, a single cubic edge from rest to rest takes at least 1.5 d / v_max
+    (its peak speed is at mid-edge); through these two states the fitted edges are the
+    trapezoid itself (constant acceleration, constant velocity, constant deceleration),
+    so the time-optimal straight motion is in the tree whenever it is free. The start's
+    velocity is projected on the line (its sideways part is the tree's business).
+    """
+    d_vec = goal[:2] - start[:2]
+    d = float(np.hypot(*d_vec))
+    if d < 1e-6 or not (math.isfinite(max_speed) and math.isfinite(max_accel)):
+        return np.zeros((0, 4))
+    u = d_vec / d
+    v0 = max(0.0, float(start[2:] @ u))
+    v = max_speed
+    # Distance to reach v from v0 and to brake from v to rest.
+    d_acc = max(v * v - v0 * v0, 0.0) / (2.0 * max_accel)
+    d_brk = v * v / (2.0 * max_accel)
+    if d_acc + d_brk > d:  # triangle: the peak speed where both meet
+        v = math.sqrt(max(max_accel * d + 0.5 * v0 * v0, 0.0))
+        d_acc = max(v * v - v0 * v0, 0.0) / (2.0 * max_accel)
+        d_brk = d - d_acc
+        corners = [d_acc]
+    else:
+        corners = [d_acc, d - d_brk]
+    rows = [np.concatenate([start[:2] + s * u, v * u]) for s in corners if 1e-3 < s < d - 1e-3]
+    return np.array(rows).reshape(-1, 4)
+
+
+class Navigator:
+    """Observations in, body-frame commands out: the online planner-and-tracker as one object.
+
+    Parameters
+    ----------
+    field : Field, optional
+        The floor the robot may use (default ``Field.msl()``).
+    robot_radius : float
+        [m] (default 0.25: an MSL robot fits a 0.5 m square).
+    limits : RobotLimits, optional
+        What the base can do (default ``RobotLimits()``); plans respect them by
+        construction when ``config.respect_limits``, and commands are saturated at them.
+    config : OnlineConfig, optional
+        Rates, margins, fallbacks and planner settings (default: the product default;
+        ``OnlineConfig.paper()`` is the paper's experiment).
+    clock : {"sim", "wall"}, optional
+        Overrides ``config.clock``. ``"sim"`` plans synchronously inside :meth:`update`
+        and is deterministic given ``rng``; ``"wall"`` plans in a worker and
+        :meth:`update` never waits for it.
+    rng : None, int or numpy.random.Generator
+        The planner's randomness.
+    planner : str or Planner, optional
+        A back end name (``"kinoplan"`` default, ``"static-replan"``, ``"direct"``,
+        ``"sampling"``) or an object with the ``Planner`` protocol.
+
+    Examples
+    --------
+    >>> import numpy as np, kinoplan as kp
+    >>> with kp.Navigator(rng=0) as nav:
+    ...     nav.set_goal([2.0, 0.0, 0.0])
+    ...     cmd = nav.update(0.0, pose=[0.0, 0.0, 0.0], velocity=[0.0, 0.0, 0.0],
+    ...                      obstacles=np.array([[1.0, 3.0, 0.0, -0.5, 0.25]]))
+    >>> cmd.status, cmd.body.shape
+    (<NavStatus.DRIVING: 'driving'>, (3,))
+    """
+
+    def __init__(
+        self,
+        field: Field | None = None,
+        robot_radius: float = 0.25,
+        limits: RobotLimits | None = None,
+        config: OnlineConfig | None = None,
+        clock: str | None = None,
+        rng=None,
+        planner: str | Planner = "kinoplan",
+        *,
+        keep_tree: bool = False,
+    ):
+        if field is None:
+            field = Field.msl()
+        elif not isinstance(field, Field):
+            raise InvalidInputError(f"field: expected a kinoplan.Field, got {describe(field)}")
+        if limits is None:
+            limits = RobotLimits()
+        elif not isinstance(limits, RobotLimits):
+            raise InvalidInputError(f"limits: expected a kinoplan.RobotLimits, got {describe(limits)}")
+        if config is None:
+            config = OnlineConfig()
+        elif not isinstance(config, OnlineConfig):
+            raise InvalidInputError(f"config: expected a kinoplan.OnlineConfig, got {describe(config)}")
+        if clock is not None:
+            if clock not in ("sim", "wall"):
+                raise InvalidInputError(f"clock: expected 'sim' or 'wall', got {clock!r}")
+            config = replace(config, clock=clock)
+        self.field = field
+        self.robot_radius = finite_float(robot_radius, "robot_radius")
+        if self.robot_radius < 0.0:
+            raise InvalidInputError(f"robot_radius: expected a number >= 0, got {self.robot_radius}")
+        self.limits = limits
+        self.config = config
+        self.clock = config.clock
+        self._planner = self._make_planner(planner, rng, keep_tree)
+        tracker_cfg = replace(
+            config.tracker,
+            max_speed=min(config.tracker.max_speed, limits.max_speed),
+            max_rate=min(config.tracker.max_rate, limits.max_rate),
+        )
+        if config.respect_limits:
+            tracker_cfg = replace(tracker_cfg, max_speed=limits.max_speed, max_rate=limits.max_rate)
+        self._tracker = PITracker(tracker_cfg)
+        self._obs = ObstacleTracker()
+        self._worker = None
+        if self.clock == "wall":
+            self._start_worker()
+        elif hasattr(self._planner, "warmup"):
+            self._planner.warmup()  # load compiled kernels now, not in the first tick
+        self._goal: np.ndarray | None = None
+        self._reference: PoseReference | None = None
+        self._pending: _Pending | None = None
+        self._inflight: _InFlight | None = None
+        self._t_prev: float | None = None
+        self._next_periodic = -math.inf
+        self._last_request = -math.inf
+        self._status = NavStatus.IDLE
+        self._fallback: Action | None = None
+        self._arrived = False
+        self._rows = np.zeros((0, 5))
+        self._pursuers = np.zeros(0, dtype=bool)
+        self._latencies: list[float] = []  # wall clock: request-to-reply [s], caller's clock
+        self.last_plan: PlanRecord | None = None
+        #: The newest plan cycles (bounded, so an hour of driving keeps memory flat).
+        self.plans: deque[PlanRecord] = deque(maxlen=64)
+        #: Called with every :class:`PlanRecord` as it is made (front ends log them).
+        self.on_plan: Callable[[PlanRecord], None] | None = None
+        self.counters = {"events": 0, "emergencies": 0, "late": 0, "worker_restarts": 0}
+        self._adopted = False
+        self._closed = False
+
+    # -- construction helpers ---------------------------------------------------------------
+
+    def _planner_limits(self) -> tuple[float, float]:
+        if not self.config.respect_limits:
+            return math.inf, math.inf
+        return self.limits.max_speed * self.config.speed_reserve, self.limits.max_accel * self.config.accel_reserve
+
+    def _make_planner(self, planner, rng, keep_tree: bool):
+        if isinstance(planner, str):
+            from .planners import make_planner
+
+            kwargs = {"keep_tree": True} if keep_tree and planner in ("kinoplan", "static-replan") else {}
+            return make_planner(planner, self.config.planner, rng, **kwargs)
+        if not callable(planner):
+            raise InvalidInputError(f"planner: expected a back end name or a Planner object, got {describe(planner)}")
+        return planner
+
+    def _start_worker(self) -> None:
+        from .worker import PlannerWorker, ThreadWorker
+
+        cls = PlannerWorker if self.config.planner_process else ThreadWorker
+        self._worker = cls(self._planner, deadline=self.config.reply_deadline)
+
+    # -- public face --------------------------------------------------------------------------
+
+    @property
+    def trajectory(self) -> Trajectory | None:
+        """The translation reference in force (caller's time base), or ``None``."""
+        return None if self._reference is None else self._reference.translation
+
+    @property
+    def reference(self) -> PoseReference | None:
+        """The pose reference in force (translation and heading), or ``None``."""
+        return self._reference
+
+    @property
+    def obstacles(self) -> np.ndarray:
+        """(K, 5) the newest obstacle estimate ``x, y, vx, vy, radius``."""
+        return self._rows.copy()
+
+    @property
+    def pursuers(self) -> np.ndarray:
+        """(K,) bool: which of :attr:`obstacles` are predicted as pursuers."""
+        return self._pursuers.copy()
+
+    @property
+    def status(self) -> NavStatus:
+        return self._status
+
+    @property
+    def goal(self) -> np.ndarray | None:
+        return None if self._goal is None else self._goal.copy()
+
+    @property
+    def worker_restarts(self) -> int:
+        return 0 if self._worker is None else int(self._worker.restarts)
+
+    def set_goal(self, goal) -> None:
+        """Drive to ``goal`` ``[x, y, θ]`` (world frame; m, m, rad) from the next tick on."""
+        g = as_array(goal, "goal")
+        if g.shape != (3,):
+            raise InvalidInputError(f"goal: expected shape (3,) [x, y, theta], got {describe(goal)}")
+        x_min, x_max, y_min, y_max = self.field.bounds
+        if not (x_min < g[0] < x_max and y_min < g[1] < y_max):
+            raise InvalidInputError(f"goal: expected a position inside the field {self.field.bounds}, got {g[:2]}")
+        self._goal = g.copy()
+        self._arrived = False
+        self._next_periodic = -math.inf  # plan at the next tick
+        self._pending = None
+
+    def clear_goal(self) -> None:
+        """Stop driving to a goal: commands brake to rest and then stay zero."""
+        self._goal = None
+        self._arrived = False
+        self._pending = None
+
+    def update(self, t, pose, velocity, obstacles=None, obstacle_ids=None) -> Command:
+        """One control tick: fold in what was measured at ``t``; the command to send.
+
+        Parameters
+        ----------
+        t : float
+            The measurement time [s] in the caller's clock; strictly increasing.
+        pose : (3,) array_like
+            Measured ``[x, y, θ]`` (world frame; m, m, rad).
+        velocity : (3,) array_like
+            Measured ``[vx, vy, ω]`` (world frame; m/s, m/s, rad/s).
+        obstacles : (K, 5) array, list of MovingCircle, (K, 3) array with ids, or None
+            Rows ``x, y, vx, vy, radius``; or rows ``x, y, radius`` with ``obstacle_ids``
+            (velocities are then estimated per id). Rows of a (K, 5) array without ids
+            are taken to keep their order from tick to tick (row k is robot k).
+        obstacle_ids : (K,) ints, optional
+
+        Returns
+        -------
+        Command
+        """
+        if self._closed:
+            raise InvalidInputError("update: expected an open Navigator, got one that was closed")
+        t = finite_float(t, "t")
+        if self._t_prev is not None and not t > self._t_prev:
+            raise InvalidInputError(f"t: expected a time after the previous tick {self._t_prev!r}, got {t!r}")
+        pose = as_array(pose, "pose")
+        velocity = as_array(velocity, "velocity")
+        if pose.shape != (3,):
+            raise InvalidInputError(f"pose: expected shape (3,) [x, y, theta], got {describe(pose)}")
+        if velocity.shape != (3,):
+            raise InvalidInputError(f"velocity: expected shape (3,) [vx, vy, omega], got {describe(velocity)}")
+        rows, positions, radii, ids = _obstacle_rows(obstacles, obstacle_ids)
+        ids = _ids(ids, positions.shape[0])
+        velocities = None if rows is None else rows[:, 2:4]
+        self._rows = self._obs.update(t, ids, positions, radii, velocities, robot_xy=pose[:2])
+        self._pursuers = (
+            self._obs.pursuing(ids) if self.config.prediction == "pursuit" else np.zeros(len(ids), dtype=bool)
+        )
+        dt = self.config.control_dt if self._t_prev is None else t - self._t_prev
+        self._t_prev = t
+        state = np.array([pose[0], pose[1], velocity[0], velocity[1]])
+
+        if self._goal is None:
+            return self._idle(t, pose, velocity, state, dt)
+        if self._reference is None:
+            self._reference = PoseReference.hold(pose, t0=t)
+            self._tracker.reset()
+        if self._worker is not None:
+            self._collect(t)
+        if self._pending is not None and t >= self._pending.record.t_effect - 1e-9:
+            self._adopt(self._pending, t)
+            self._pending = None
+        self._check_arrival(pose, velocity)
+
+        world_bare = None
+        reason = None
+        threat = math.inf
+        if self.config.event_replan or self.config.evasion:
+            world_bare = self._world(t)
+            threat = self._threat(t, world_bare)
+        deviated = (
+            float(np.hypot(*(state[:2] - self._reference.translation.state(t)[:2]))) > self.config.deviation_replan
+        )
+        if not self._arrived and t >= self._next_periodic - 1e-9:
+            reason = "periodic" if self._next_periodic > -math.inf else "goal"
+        elif self.config.event_replan and threat < t + self.config.contact_horizon:
+            reason = "contact"
+        elif deviated and not self._arrived:
+            reason = "deviation"
+        if reason is not None and (
+            reason in ("periodic", "goal") or t - self._last_request >= self.config.min_replan_interval
+        ):
+            if world_bare is None:
+                world_bare = self._world(t)
+            self._plan(t, state, reason, deviated, world_bare)
+            if reason == "contact":
+                self.counters["events"] += 1
+        if self.config.evasion and threat < math.inf:
+            self._emergency(t, state, threat)
+
+        cmd = self._tracker.update(t, pose, self._reference, dt)
+        return self._command(t, cmd, pose)
+
+    def close(self) -> None:
+        """End the worker (for certain: SIGKILL after a short grace); idempotent."""
+        if self._worker is not None:
+            self._worker.close()
+        self._closed = True
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # -- the tick's parts ---------------------------------------------------------------------
+
+    def _idle(self, t, pose, velocity, state, dt) -> Command:
+        speed = math.hypot(velocity[0], velocity[1])
+        if speed > self.config.goal_speed_tolerance and self._reference is not None:
+            # The goal was cleared while moving: brake along the current motion.
+            if self._fallback is not Action.BRAKE:
+                brake = safety.brake(state, t, self._brake_decel())
+                self._reference = PoseReference(brake, heading=float(pose[2]), heading_t0=t)
+                self._fallback = Action.BRAKE
+            self._status = NavStatus.BRAKING
+            cmd = self._tracker.update(t, pose, self._reference, dt)
+            return self._command(t, cmd, pose, status=NavStatus.BRAKING)
+        self._reference = None
+        self._fallback = None
+        self._tracker.reset()
+        self._status = NavStatus.IDLE
+        return Command(t=t, body=np.zeros(3), world=np.zeros(3), status=NavStatus.IDLE)
+
+    def _command(self, t: float, body: np.ndarray, pose: np.ndarray, status: NavStatus | None = None) -> Command:
+        theta = float(pose[2])
+        c, s = math.cos(theta), math.sin(theta)
+        world = np.array([c * body[0] - s * body[1], s * body[0] + c * body[1], body[2]])
+        if status is None:
+            if self._arrived:
+                status = NavStatus.ARRIVED
+            elif self._fallback is Action.BRAKE:
+                status = NavStatus.BRAKING
+            elif self._fallback is Action.DODGE:
+                status = NavStatus.EVADING
+            elif not self._adopted:
+                status = NavStatus.PLANNING
+            else:
+                status = NavStatus.DRIVING
+        self._status = status
+        return Command(t=t, body=np.asarray(body, dtype=np.float64), world=world, status=status)
+
+    def _brake_decel(self) -> float:
+        return min(self.config.brake_decel, self.limits.max_accel)
+
+    def _check_arrival(self, pose, velocity) -> None:
+        cfg = self.config
+        near = math.hypot(pose[0] - self._goal[0], pose[1] - self._goal[1]) <= cfg.goal_tolerance
+        slow = math.hypot(velocity[0], velocity[1]) <= cfg.goal_speed_tolerance
+        if near and slow:
+            self._arrived = True
+        elif self._arrived and not near:
+            self._arrived = False  # pushed off the goal: drive back
+            self._next_periodic = -math.inf
+
+    def _world(self, t: float) -> World:
+        """The bare prediction of the newest observation (``t = 0`` at ``t``)."""
+        target = None
+        if self._pursuers.any() and self._reference is not None:
+            target = self._reference.translation
+        return observed_world(
+            self._rows,
+            self.field,
+            self.robot_radius,
+            pursuers=self._pursuers,
+            target=target,
+            t0=t,
+            horizon=max(3.0, self.config.horizon_check + 1.0),
+        )
+
+    def _planning_world(self, world_bare: World) -> World:
+        cfg = self.config
+        return inflate(world_bare, cfg.safety_margin, cfg.uncertainty_growth, cfg.growth_limit)
+
+    def _threat(self, t: float, world_bare: World) -> float:
+        """First predicted contact [caller's time] of the reference in force over
+        ``contact_horizon``, against the prediction with the safety margin (no growth)."""
+        horizon = self.config.contact_horizon
+        probe = safety.extend(self._reference.translation.after(t), t + horizon).shifted(-t)
+        if probe.t_end > horizon:
+            probe = _until(probe, horizon)
+        world = inflate(world_bare, self.config.safety_margin, 0.0, 0.0)
+        contact = world.first_contact(probe)
+        return t + contact if math.isfinite(contact) else math.inf
+
+    def _start_state(self, t: float, t_effect: float, state: np.ndarray, deviated: bool) -> np.ndarray:
+        if deviated:
+            lead = t_effect - t
+            return np.array([state[0] + state[2] * lead, state[1] + state[3] * lead, state[2], state[3]])
+        return self._reference.translation.state(t_effect)
+
+    def _lead(self) -> float:
+        """How far ahead a plan's effect time is set [s]."""
+        if self.clock == "sim" or len(self._latencies) < 3:
+            return self.config.plan_latency
+        recent = np.asarray(self._latencies[-20:])
+        # The 90th percentile of measured latencies plus one tick, within sane bounds.
+        return float(np.clip(np.percentile(recent, 90) + self.config.control_dt, self.config.control_dt, 0.5))
+
+    def _plan(self, t: float, state: np.ndarray, reason: str, deviated: bool, world_bare: World) -> None:
+        cfg = self.config
+        if reason in ("periodic", "goal"):
+            base = t if self._next_periodic == -math.inf else self._next_periodic
+            self._next_periodic = max(base + cfg.plan_period, t + 0.5 * cfg.plan_period)
+        if self._worker is not None and (self._inflight is not None or not self._worker.ready):
+            return  # one request at a time; the safety layer covers the gap
+        self._last_request = t
+        t_effect = t + self._lead()
+        start = self._start_state(t, t_effect, state, deviated)
+        planning = self._planning_world(world_bare)
+        goal_state = np.array([self._goal[0], self._goal[1], 0.0, 0.0])
+        vmax, amax = self._planner_limits()
+        seeds = cruise_seeds(start, goal_state, vmax, amax) if cfg.cruise_seeds else None
+        previous = None
+        if self._reference is not None and self._reference.translation.duration > 0.0:
+            previous = self._reference.translation.shifted(-t)
+        request = PlanRequest(
+            world=planning,
+            start=start,
+            start_time=t_effect - t,
+            goal=goal_state,
+            previous=previous,
+            budget=None if self.clock == "sim" else 0.8 * max(self._lead(), cfg.control_dt),
+            seeds=seeds,
+            max_speed=vmax,
+            max_accel=amax,
+        )
+        flight = _InFlight(t, t_effect, reason, start, request, self._rows.copy(), self._pursuers.copy(), world_bare)
+        if self._worker is None:
+            reply = self._ask(request)
+            reply = self._retry(flight, reply)
+            self._decide(flight, reply, t)
+        elif self._worker.submit(request):
+            self._inflight = flight
+
+    def _ask(self, request: PlanRequest) -> PlanReply:
+        tick = time.perf_counter()
+        try:
+            reply = self._planner(request)
+        except Exception as exc:  # a planner bug must not stop the robot: it is a status
+            return PlanReply(
+                solved=False,
+                status=f"EXCEPTION:{type(exc).__name__}",
+                trajectory=None,
+                compute_ms=(time.perf_counter() - tick) * 1e3,
+            )
+        if not isinstance(reply, PlanReply):
+            return PlanReply(
+                solved=False, status="BAD_REPLY", trajectory=None, compute_ms=(time.perf_counter() - tick) * 1e3
+            )
+        return reply
+
+    def _retry(self, flight: _InFlight, reply: PlanReply) -> PlanReply:
+        """In-process retries: more effort on NO_SOLUTION; the bare radii on an invalid
+        start inside a margin; an escape world when already in contact."""
+        cfg = self.config
+        request = flight.request
+        if not reply.solved and reply.status == "NO_SOLUTION" and cfg.retry_effort != 1.0:
+            again = self._ask(replace(request, effort=cfg.retry_effort))
+            reply = replace(again, compute_ms=again.compute_ms + reply.compute_ms)
+        if not reply.solved and reply.status in ("INVALID_START", "INVALID_GOAL"):
+            again = self._ask(replace(request, world=flight.world_bare))
+            reply = replace(again, compute_ms=again.compute_ms + reply.compute_ms)
+        if not reply.solved and reply.status == "INVALID_START":
+            escape = _escape_world(flight.world_bare, flight.start, request.start_time)
+            if escape is not None:
+                again = self._ask(replace(request, world=escape))
+                status = f"ESCAPE:{again.status}" if again.solved else reply.status
+                reply = replace(again, status=status, compute_ms=again.compute_ms + reply.compute_ms)
+        return reply
+
+    def _collect(self, t: float) -> None:
+        """Wall clock: pick up the worker's reply, if it has come."""
+        if self._inflight is None:
+            if self._worker is not None:
+                self._worker.ready  # noqa: B018 - lets it notice death and restart
+            return
+        reply = self._worker.poll()
+        if reply is None:
+            return
+        flight, self._inflight = self._inflight, None
+        self._latencies.append(t - flight.t_snapshot)
+        if len(self._latencies) > 200:
+            del self._latencies[:100]
+        if reply.status in ("WORKER_DIED", "WORKER_HUNG"):
+            self.counters["worker_restarts"] += 1
+        if t - flight.t_effect > self.config.max_late:
+            self.counters["late"] += 1
+            self._record(flight, reply, Action.LATE, None)
+            return
+        self._decide(flight, reply, t)
+
+    def _record(self, flight: _InFlight, reply: PlanReply, action: Action, traj: Trajectory | None) -> PlanRecord:
+        record = PlanRecord(
+            t_snapshot=flight.t_snapshot,
+            t_effect=flight.t_effect,
+            status=str(reply.status),
+            compute_ms=float(reply.compute_ms),
+            action=action,
+            reason=flight.reason,
+            trajectory=traj,
+            obstacles=flight.obstacles,
+            pursuers=flight.pursuers,
+            tree=reply.tree,
+        )
+        self.last_plan = record
+        self.plans.append(record)
+        if self.on_plan is not None:
+            self.on_plan(record)
+        return record
+
+    def _decide(self, flight: _InFlight, reply: PlanReply, t_now: float) -> None:
+        t_s = flight.t_snapshot
+        if reply.solved and reply.trajectory is not None:
+            traj = reply.trajectory.shifted(t_s)
+            record = self._record(flight, reply, Action.NEW, traj)
+            self._pending = _Pending(record, flight.t_effect)
+            if t_now >= flight.t_effect - 1e-9:
+                self._adopt(self._pending, t_now)
+                self._pending = None
+            return
+        # No plan: rank the fallbacks from the effect time on against the newest prediction.
+        t_e = max(flight.t_effect, t_now)
+        start = self._reference.translation.state(t_e)
+        candidates = self._candidates(t_s, t_e, start, reply.partial)
+        world_bare = flight.world_bare
+        best, _ = safety.choose(
+            candidates, self._planning_world(world_bare), world_bare, t_e - t_s + self.config.horizon_check
+        )
+        action, traj = candidates[best]
+        traj = traj.shifted(t_s)
+        record = self._record(flight, reply, action, None if action is Action.KEEP else traj)
+        if action is not Action.KEEP:
+            self._pending = _Pending(record, t_e)
+            if t_now >= t_e - 1e-9:
+                self._adopt(self._pending, t_now)
+                self._pending = None
+
+    def _candidates(self, t_s: float, t_e: float, start: np.ndarray, partial: Trajectory | None):
+        """Fallback candidates from ``start`` at ``t_e``, in the snapshot frame (t_s = 0)."""
+        cfg = self.config
+        e = t_e - t_s
+        out: list[tuple[Action, Trajectory]] = [(Action.KEEP, self._reference.translation.after(t_e).shifted(-t_s))]
+        if partial is not None and partial.duration > 0.0:
+            out.append((Action.PARTIAL, partial))
+        out.append((Action.BRAKE, safety.brake(start, e, self._brake_decel())))
+        if cfg.evasion:
+            goal_dir = math.atan2(self._goal[1] - start[1], self._goal[0] - start[0])
+            heading = math.atan2(start[3], start[2]) if math.hypot(start[2], start[3]) > 0.2 else goal_dir
+            for traj in safety.dodges(
+                start,
+                e,
+                max_speed=self.limits.max_speed * cfg.speed_reserve,
+                max_accel=self.limits.max_accel * cfg.accel_reserve,
+                duration=cfg.horizon_check,
+                heading=heading,
+            ):
+                out.append((Action.DODGE, traj))
+        return out
+
+    def _emergency(self, t: float, state: np.ndarray, threat: float) -> None:
+        """The reference is predicted to collide before a new plan could help: rank the
+        fallbacks from now, on this tick."""
+        pending_ok = self._pending is not None and self._pending.record.action is Action.NEW
+        soon = t + self._lead() + 0.25
+        if threat >= soon and (pending_ok or self._worker is None or self._inflight is not None):
+            return
+        if threat >= t + self.config.contact_horizon:
+            return
+        if self._worker is None and threat >= soon:
+            return  # the sim clock just replanned (or will next tick) in time
+        world_bare = self._world(t)
+        start = self._reference.translation.state(t)
+        if float(np.hypot(*(start[:2] - state[:2]))) > self.config.deviation_replan:
+            start = state
+        candidates = self._candidates(t, t, start, None)
+        if pending_ok:  # waiting for the plan already on its way is a candidate too
+            pend = self._pending.record.trajectory
+            now = self._reference.translation.after(t)
+            waiting = pend.after(t) if pend.t0 <= t else Trajectory.concatenate([_until(now, pend.t0), pend])
+            candidates.insert(1, (Action.NEW, waiting.shifted(-t)))
+        best, _ = safety.choose(candidates, self._planning_world(world_bare), world_bare, self.config.horizon_check)
+        action, traj = candidates[best]
+        if action in (Action.KEEP, Action.NEW):
+            return
+        self.counters["emergencies"] += 1
+        flight = _InFlight(t, t, "emergency", start, None, self._rows.copy(), self._pursuers.copy(), world_bare)
+        record = self._record(flight, PlanReply(False, "EMERGENCY", None, 0.0), action, traj.shifted(t))
+        self._pending = None
+        self._adopt(_Pending(record, t), t)
+
+    def _adopt(self, pending: _Pending, t: float) -> None:
+        record = pending.record
+        record.applied_at = t
+        traj = record.trajectory
+        if traj is None:
+            return
+        self._adopted = True
+        self._fallback = None if record.action in (Action.NEW, Action.PARTIAL) else record.action
+        t_e = pending.heading_from
+        duration = max(traj.t_end - t_e, 0.0)
+        heading = self._heading(t_e, duration, traj)
+        self._reference = PoseReference(traj, heading=heading, heading_t0=t_e)
+
+    def _heading(self, t_e: float, duration: float, traj: Trajectory):
+        cfg = self.config
+        max_rate = cfg.rotation_max_rate or self.limits.max_rate
+        max_accel = cfg.rotation_max_accel or self.limits.max_angular_accel
+        ref = self._reference
+        theta0 = float(wrap_angle(ref.pose(t_e)[2]))
+        omega0 = float(np.clip(ref.velocity(t_e)[2], -max_rate, max_rate))
+        if self._fallback is not None and self._goal is None:
+            return ConstantHeading(theta0)
+        prof = rotation_profile(theta0, omega0, float(self._goal[2]), max_rate=max_rate, max_accel=max_accel)
+        if cfg.sync_rotation and duration > prof.duration:
+            try:
+                prof = prof.stretched(duration)
+            except InvalidInputError:
+                pass  # a moving start that cannot be slowed to end exactly then: turn at once
+        return prof
+
+
+def _until(traj: Trajectory, t_end: float) -> Trajectory:
+    """``traj`` cut exactly at ``t_end`` (clamped to it)."""
+    t_end = min(max(t_end, traj.t0), traj.t_end)
+    knots = traj.knots
+    inner = knots[knots < t_end]
+    if inner.size == 0:
+        inner = knots[:1]
+    new = np.append(inner, t_end)
+    return Trajectory._trusted(new, traj.coeffs[: new.size - 1])
+
+
+def _escape_world(world: World, start: np.ndarray, start_time: float) -> World | None:
+    """``world`` with every obstacle that already touches ``start`` shrunk to the current
+    separation (no growth), or ``None`` when none touches it: a robot already in contact
+    must move away, not brake in place; against the shrunk obstacle it can leave but
+    cannot drive deeper in."""
+    changed, obstacles = False, []
+    for ob in world.obstacles:
+        gap = float(np.hypot(*(start[:2] - ob.position_at(start_time))))
+        reach = float(ob.radius_at(start_time)) + world.robot_radius
+        if gap <= reach + 1e-9:
+            changed = True
+            shrunk = gap - world.robot_radius - 1e-3
+            if shrunk <= 0.0:
+                continue  # centres (nearly) coincide: no direction to keep clear of
+            ob = replace(ob, radius=shrunk, radius_growth=0.0)
+        obstacles.append(ob)
+    return world.with_obstacles(obstacles) if changed else None

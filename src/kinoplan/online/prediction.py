@@ -1,0 +1,113 @@
+"""Obstacle prediction for planning: constant velocity (paper eqs. 3-4) and pursuit.
+
+Both produce :class:`~kinoplan.world.obstacles.ObstacleModel` members for a
+:class:`~kinoplan.World` whose ``t = 0`` is the observation time, so the planner's exact
+time-space collision check applies to either without change (the ``ObstacleModel`` seam).
+
+*Pursuit*. A chasing robot steers at where we are, at its own speed. Predicting it at
+constant velocity sends it on along a straight line through our old position, so a
+robot that brakes or turns away is predicted to be safe from it when it is not. The
+pursuit model integrates the chase instead: the pursuer keeps its speed and turns at up
+to ``max_accel`` towards our *expected* position, read from the reference we are about to
+drive, and the path is kept as a :class:`~kinoplan.world.obstacles.TrajectoryObstacle`
+(cubic Hermite pieces through the integrated states).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from ..trajectory import Trajectory
+from ..world.field import Field
+from ..world.obstacles import MovingCircle, TrajectoryObstacle
+from ..world.world import World
+
+__all__ = ["inflate", "observed_world", "pursuit_path"]
+
+
+def pursuit_path(
+    row: np.ndarray, target: Trajectory, t0: float, horizon: float, *, max_accel: float = 2.0, step: float = 0.1
+) -> Trajectory:
+    """The predicted path of a pursuer ``row`` ``[x, y, vx, vy, radius]`` chasing ``target``.
+
+    Times are in the world frame whose 0 is the observation; ``target`` is read at
+    ``t0 + s`` (it is in the caller's absolute time base). The pursuer keeps its speed and
+    turns its velocity towards the target's position at up to ``max_accel`` [m/s²]
+    (pure pursuit with a turn-rate limit ``max_accel / speed``), integrated in steps of
+    ``step`` seconds over ``horizon``.
+    """
+    n = max(2, math.ceil(horizon / step) + 1)
+    times = np.linspace(0.0, horizon, n)
+    dt = times[1] - times[0]
+    goal = target.state(t0 + times)[:, :2]
+    p = np.array(row[:2], dtype=np.float64)
+    v = np.array(row[2:4], dtype=np.float64)
+    speed = float(np.hypot(*v))
+    states = np.empty((n, 4))
+    states[0] = [p[0], p[1], v[0], v[1]]
+    for k in range(1, n):
+        to = goal[k - 1] - p
+        dist = float(np.hypot(*to))
+        if dist > 1e-9 and speed > 1e-9:
+            desired = to / dist * speed
+            dv = desired - v
+            mag = float(np.hypot(*dv))
+            limit = max_accel * dt
+            if mag > limit:
+                dv *= limit / mag
+            v = v + dv
+            v *= speed / max(float(np.hypot(*v)), 1e-12)  # it keeps its speed
+        p_next = p + v * dt
+        if dist <= speed * dt:  # caught up: it stays on the target
+            p_next = goal[k - 1].copy()
+        p = p_next
+        states[k] = [p[0], p[1], v[0], v[1]]
+    return Trajectory.from_states(states, times)
+
+
+def observed_world(
+    rows: np.ndarray,
+    field: Field,
+    robot_radius: float,
+    *,
+    pursuers: np.ndarray | None = None,
+    target: Trajectory | None = None,
+    t0: float = 0.0,
+    horizon: float = 3.0,
+) -> World:
+    """The world of one observation: ``rows`` (K, 5) ``x, y, vx, vy, radius``.
+
+    Rows flagged in ``pursuers`` are predicted by :func:`pursuit_path` against ``target``
+    (the reference the robot drives, absolute time base, observation at ``t0``); the
+    others move at constant velocity.
+    """
+    obstacles = []
+    for k, row in enumerate(rows):
+        if pursuers is not None and target is not None and pursuers[k]:
+            path = pursuit_path(row, target, t0, horizon)
+            obstacles.append(TrajectoryObstacle(path, float(row[4])))
+        else:
+            obstacles.append(MovingCircle((row[0], row[1]), (row[2], row[3]), float(row[4])))
+    return World(obstacles=obstacles, field=field, robot_radius=robot_radius)
+
+
+def inflate(world: World, margin: float, growth: float, growth_limit: float) -> World:
+    """``world`` with every radius grown by ``margin`` [m] plus ``growth`` [m/s] of
+    prediction time, capped at ``growth_limit`` extra metres (the paper's future work on
+    uncertainty)."""
+    if margin == 0.0 and growth == 0.0:
+        return world
+    return world.with_obstacles(
+        [
+            replace(
+                ob,
+                radius=ob.radius + margin,
+                radius_growth=ob.radius_growth + growth,
+                growth_limit=min(ob.growth_limit, growth_limit),
+            )
+            for ob in world.obstacles
+        ]
+    )
