@@ -37,6 +37,8 @@ __all__ = ["COLD_CACHE", "JIT_ENABLED", "ensure_warming", "mark_warm", "marker_p
 _PACKAGE = Path(__file__).resolve().parent
 #: Packages whose modules hold compiled kernels (their sources key the cache marker).
 _KERNEL_DIRS = ("dynamics", "world", "planning")
+#: Top-level modules with compiled leaves (also keying the marker).
+_KERNEL_FILES = ("_cubic.py", "_poly.py")
 #: Don't start another background compile while one younger than this is running [s].
 _WARMING_GRACE = 600.0
 
@@ -56,6 +58,8 @@ def _source_digest() -> str:
         for path in sorted((_PACKAGE / sub).glob("*.py")):
             h.update(path.name.encode())
             h.update(path.read_bytes())
+    for name in _KERNEL_FILES:
+        h.update((_PACKAGE / name).read_bytes())
     h.update(Path(__file__).read_bytes())
     return h.hexdigest()[:16]
 

@@ -8,9 +8,19 @@ NaN is never produced for finite input.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-__all__ = ["depressed_quartic_candidates", "largest_real_cubic_root", "real_cubic_roots"]
+from ._jit import njit
+
+__all__ = [
+    "depressed_quartic_candidates",
+    "depressed_quartic_candidates_scalar",
+    "largest_cubic_root_scalar",
+    "largest_real_cubic_root",
+    "real_cubic_roots",
+]
 
 _TWO_PI_3 = 2.0 * np.pi / 3.0
 
@@ -112,3 +122,56 @@ def depressed_quartic_candidates(P: np.ndarray, Q: np.ndarray, S: np.ndarray) ->
     df = (4.0 * x2 + 2.0 * P4) * x + Q4
     ok = df != 0.0
     return np.where(ok, x - f / np.where(ok, df, 1.0), x)
+
+
+@njit
+def largest_cubic_root_scalar(b, c, d):
+    """:func:`largest_real_cubic_root` for one monic cubic ``y^3 + b y^2 + c y + d`` (compiled)."""
+    p = c - b * b / 3.0
+    q = 2.0 * b * b * b / 27.0 - b * c / 3.0 + d
+    disc = q * q / 4.0 + p * p * p / 27.0
+    if disc < 0.0:
+        m = 2.0 * math.sqrt(-p / 3.0)
+        arg = 3.0 * q / (p * m)
+        arg = min(1.0, max(-1.0, arg))
+        z = m * math.cos(math.acos(arg) / 3.0)
+    else:
+        sd = math.sqrt(disc)
+        u = -q / 2.0 + sd
+        v = -q / 2.0 - sd
+        z = math.copysign(abs(u) ** (1.0 / 3.0), u) + math.copysign(abs(v) ** (1.0 / 3.0), v)
+    y = z - b / 3.0
+    f = ((y + b) * y + c) * y + d
+    df = (3.0 * y + 2.0 * b) * y + c
+    if df > 0.0:
+        y -= f / df
+    return y
+
+
+@njit
+def _polish_quartic(x, P, Q, S):
+    x2 = x * x
+    f = (x2 + P) * x2 + Q * x + S
+    df = (4.0 * x2 + 2.0 * P) * x + Q
+    if df != 0.0:
+        x -= f / df
+    return x
+
+
+@njit
+def depressed_quartic_candidates_scalar(P, Q, S):
+    """:func:`depressed_quartic_candidates` for one quartic ``x^4 + P x^2 + Q x + S``
+    (compiled): the four candidates, each polished by one Newton step."""
+    y = largest_cubic_root_scalar(-P / 2.0, -S, P * S / 2.0 - Q * Q / 8.0)
+    w = math.sqrt(max(2.0 * y - P, 0.0))
+    h = math.sqrt(max(y * y - S, 0.0))
+    if Q < 0.0:
+        h = -h
+    d1 = math.sqrt(max(w * w - 4.0 * (y + h), 0.0))
+    d2 = math.sqrt(max(w * w - 4.0 * (y - h), 0.0))
+    return (
+        _polish_quartic((w + d1) / 2.0, P, Q, S),
+        _polish_quartic((w - d1) / 2.0, P, Q, S),
+        _polish_quartic((-w + d2) / 2.0, P, Q, S),
+        _polish_quartic((-w - d2) / 2.0, P, Q, S),
+    )

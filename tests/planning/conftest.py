@@ -65,8 +65,18 @@ def check_continuity(traj: kp.Trajectory, tol: float = 1e-9) -> None:
         np.testing.assert_allclose(vel, c[k + 1, :, 1], atol=tol * max(1.0, np.abs(vel).max()))
 
 
-def check_tree(world: kp.World, tree, r: float, start_time: float, *, recheck_edges=True) -> None:
-    """Every node's time and cost recomputed from the root; every edge optimal and free.
+def check_tree(
+    world: kp.World,
+    tree,
+    r: float,
+    start_time: float,
+    *,
+    recheck_edges=True,
+    max_speed=math.inf,
+    max_accel=math.inf,
+) -> None:
+    """Every node's time and cost recomputed from the root; every edge optimal (fitted to
+    the limits, when given) and free.
 
     Walks the tree from the root (parents first), recomputing arrival times and costs
     from the edge solutions (``solve_tau``, the vectorised solver, not the planner's
@@ -91,7 +101,11 @@ def check_tree(world: kp.World, tree, r: float, start_time: float, *, recheck_ed
     c = np.empty(n)
     t[0], c[0] = start_time, 0.0
     par = tree.parents[1:]
-    tau, cost = solve_tau(tree.states[par], tree.states[1:], r)
+    if math.isinf(max_speed) and math.isinf(max_accel):
+        tau, cost = solve_tau(tree.states[par], tree.states[1:], r)
+    else:
+        model = kp.DoubleIntegrator(r, max_speed=max_speed, max_accel=max_accel)
+        tau, cost = model.fit(tree.states[par], tree.states[1:])
     np.testing.assert_allclose(tree.edge_durations[1:], tau, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(tree.edge_costs[1:], cost, rtol=1e-9, atol=1e-12)
     for i in order[1:]:

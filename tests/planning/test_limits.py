@@ -59,12 +59,15 @@ def test_within_limits_scalar():
     assert not edge_within_limits_scalar(c, 1.0, 3.0, 0.9)
 
 
-# The planner filters optimal edges by the limits, it does not reshape them, so the input
-# weight r has to suit the limit: at r = 0.5 the optimal edges between sampled states
-# mostly exceed 1 m/s², at r = 2 most fit.
-@pytest.mark.parametrize(("max_speed", "max_accel", "r"), [(2.0, math.inf, 0.5), (math.inf, 1.0, 2.0), (2.5, 1.5, 2.0)])
+# Edges are fitted to the limits (smallest fitting duration >= tau*), not only filtered,
+# so tight limits at the paper's r = 0.5 plan too (filtering alone solved 0 of 150 at
+# max_accel = 1).
+@pytest.mark.parametrize(
+    ("max_speed", "max_accel", "r"),
+    [(2.0, math.inf, 0.5), (math.inf, 1.0, 0.5), (2.5, 1.5, 0.5), (3.0, 3.0, 0.05), (math.inf, 1.0, 2.0)],
+)
 def test_plans_respect_limits(warm_planner, max_speed, max_accel, r):
-    solved = 0
+    solved = valid = 0
     for seed in range(150):
         rng = np.random.default_rng(seed)
         world = random_world(rng, n_obstacles=int(rng.integers(0, 5)))
@@ -74,8 +77,9 @@ def test_plans_respect_limits(warm_planner, max_speed, max_accel, r):
         result = kp.plan(world, start, goal, cfg, rng=seed)
         if result.status in (kp.PlanStatus.INVALID_START, kp.PlanStatus.INVALID_GOAL):
             continue
+        valid += 1
         tree = result.tree
-        check_tree(world, tree, r, 0.0)
+        check_tree(world, tree, r, 0.0, max_speed=max_speed, max_accel=max_accel)
         edges = tree.edge_coeffs[1:]
         assert np.all(edge_max_speed(edges, tree.edge_durations[1:]) <= max_speed * (1 + 1e-9))
         assert np.all(edge_max_control(edges, tree.edge_durations[1:]) <= max_accel * (1 + 1e-9))
@@ -85,19 +89,56 @@ def test_plans_respect_limits(warm_planner, max_speed, max_accel, r):
             check_solution(world, result, start, goal, r, 0.0)
             assert result.trajectory.max_speed() <= max_speed * (1 + 1e-9)
             assert result.trajectory.max_control() <= max_accel * (1 + 1e-9)
-    assert solved > 75
+    assert solved >= 0.85 * valid, (solved, valid)  # the unlimited planner: 0.90 to 1.0
+
+
+def test_tight_accel_limit_solves(warm_planner):
+    """The issue's case: r = 0.5 with max_accel = 1 m/s² solved 0 of 150 plans when edges
+    were only filtered; with fitted edges most solve (129 of 147), within the limit."""
+    solved = valid = 0
+    for seed in range(150):
+        rng = np.random.default_rng(10_000 + seed)
+        world = random_world(rng, n_obstacles=int(rng.integers(0, 5)))
+        start = random_state(rng, world, max_speed=1.8)
+        goal = random_state(rng, world, max_speed=1.8)
+        cfg = kp.PlannerConfig(r=0.5, tree_size=40, max_accel=1.0)
+        result = kp.plan(world, start, goal, cfg, rng=seed)
+        if result.status in (kp.PlanStatus.INVALID_START, kp.PlanStatus.INVALID_GOAL):
+            continue
+        valid += 1
+        if result:
+            solved += 1
+            assert result.trajectory.max_control() <= 1.0 + 1e-9
+    # Some starts cannot stop in time at 1 m/s² (1.6 m at 1.8 m/s) before a line or robot.
+    assert valid > 100 and solved >= 0.8 * valid, (solved, valid)
+
+
+def test_fast_measured_start_may_slow_down(warm_planner):
+    """A start above max_speed is no error: its edges may keep its own speed."""
+    world = kp.World([], kp.Field())
+    start, goal = np.array([-4.0, 0.0, 3.0, 0.0]), np.array([4.0, 0.0, 0.0, 0.0])
+    result = kp.plan(world, start, goal, kp.PlannerConfig(tree_size=40, max_speed=2.0, max_accel=3.0), rng=0)
+    assert result
+    assert result.trajectory.max_speed() <= 3.0 * (1 + 1e-9)
+    assert result.trajectory.max_control() <= 3.0 * (1 + 1e-9)
 
 
 def test_limits_bind(warm_planner):
-    """A speed limit below the unconstrained optimum's peak speed rules out the direct
-    edge; the tree finds a slower route of several shorter edges."""
+    """A speed limit below the unconstrained optimum's peak speed makes the direct edge
+    slower (fitted): it is no longer returned at once as optimal, the tree grows on and
+    the plan keeps the limit."""
     world = kp.World([], kp.Field())
     start, goal = np.array([-8.0, 0.0, 0.0, 0.0]), np.array([8.0, 0.0, 0.0, 0.0])
     free = kp.plan(world, start, goal, kp.PlannerConfig(tree_size=60), rng=0)
+    assert free.stats.direct and free.stats.stopped_by == "direct"
     vmax = free.trajectory.max_speed()
     cfg = kp.PlannerConfig(tree_size=150, max_speed=0.8 * vmax)
     limited = kp.plan(world, start, goal, cfg, rng=0)
-    assert not limited.stats.direct and limited.stats.limit_rejections > 0
+    assert not limited.stats.direct and limited.stats.limit_fits > 0
+    assert limited.stats.first_solution_iteration == 0  # the fitted direct edge, first
+    assert limited.tree_size == 150
     assert limited
     assert limited.trajectory.max_speed() <= 0.8 * vmax * (1 + 1e-9)
     assert limited.cost > free.cost
+    fitted_direct = kp.DoubleIntegrator(0.5, max_speed=0.8 * vmax).fit(start, goal)[1]
+    assert limited.cost <= fitted_direct * (1 + 1e-12)

@@ -30,13 +30,13 @@ import math
 import numpy as np
 
 from .._jit import njit
-from .._poly import depressed_quartic_candidates
+from .._poly import depressed_quartic_candidates, depressed_quartic_candidates_scalar
 from .._validation import as_states, positive_float
 from ..errors import InvalidInputError
 from ..trajectory import Trajectory, hermite_coeffs
-from .limits import edge_max_control, edge_max_speed
+from .limits import edge_max_control, edge_max_speed, fit_durations
 
-__all__ = ["DoubleIntegrator", "cost_at", "solve_pair", "solve_tau"]
+__all__ = ["DoubleIntegrator", "cost_at", "cost_at_pair", "solve_pair", "solve_tau"]
 
 
 def _invariants(x0: np.ndarray, x1: np.ndarray):
@@ -104,26 +104,9 @@ def _cost_at_scalar(dpx, dpy, v0x, v0y, v1x, v1y, tau, r):
 
 
 @njit
-def _largest_cubic_root_scalar(b, c, d):
-    p = c - b * b / 3.0
-    q = 2.0 * b * b * b / 27.0 - b * c / 3.0 + d
-    disc = q * q / 4.0 + p * p * p / 27.0
-    if disc < 0.0:
-        m = 2.0 * math.sqrt(-p / 3.0)
-        arg = 3.0 * q / (p * m)
-        arg = min(1.0, max(-1.0, arg))
-        z = m * math.cos(math.acos(arg) / 3.0)
-    else:
-        sd = math.sqrt(disc)
-        u = -q / 2.0 + sd
-        v = -q / 2.0 - sd
-        z = math.copysign(abs(u) ** (1.0 / 3.0), u) + math.copysign(abs(v) ** (1.0 / 3.0), v)
-    y = z - b / 3.0
-    f = ((y + b) * y + c) * y + d
-    df = (3.0 * y + 2.0 * b) * y + c
-    if df > 0.0:
-        y -= f / df
-    return y
+def cost_at_pair(x0, x1, tau, r):
+    """``c(tau)`` for one pair of states (4,) (compiled); ``inf`` for ``tau <= 0``."""
+    return _cost_at_scalar(x1[0] - x0[0], x1[1] - x0[1], x0[2], x0[3], x1[2], x1[3], tau, r)
 
 
 @njit
@@ -144,29 +127,9 @@ def solve_pair(x0, x1, r):
     P = -4.0 * r * q
     Q = 24.0 * r * b
     S = -36.0 * r * a
-    y = _largest_cubic_root_scalar(-P / 2.0, -S, P * S / 2.0 - Q * Q / 8.0)
-    w = math.sqrt(max(2.0 * y - P, 0.0))
-    h = math.sqrt(max(y * y - S, 0.0))
-    if Q < 0.0:
-        h = -h
-    d1 = math.sqrt(max(w * w - 4.0 * (y + h), 0.0))
-    d2 = math.sqrt(max(w * w - 4.0 * (y - h), 0.0))
     best_tau = 0.0
     best_cost = math.inf
-    for k in range(4):
-        if k == 0:
-            x = (w + d1) / 2.0
-        elif k == 1:
-            x = (w - d1) / 2.0
-        elif k == 2:
-            x = (-w + d2) / 2.0
-        else:
-            x = (-w - d2) / 2.0
-        x2 = x * x
-        f = (x2 + P) * x2 + Q * x + S
-        df = (4.0 * x2 + 2.0 * P) * x + Q
-        if df != 0.0:
-            x -= f / df
+    for x in depressed_quartic_candidates_scalar(P, Q, S):
         c = _cost_at_scalar(dpx, dpy, v0x, v0y, v1x, v1y, x, r)
         if c < best_cost:
             best_cost = c
@@ -185,8 +148,14 @@ class DoubleIntegrator:
         limit on the input.
     max_speed, max_accel : float, keyword-only
         Optional *hard* limits on ``|v|`` [m/s] and ``|u|`` [m/s²] as Euclidean norms
-        (what an omnidirectional base can do in any direction), checked exactly per edge
-        by :meth:`within_limits`. Default: no limit.
+        (what an omnidirectional base can do in any direction). Default: no limit. With
+        a limit, :meth:`steer` returns the *fitted* edge: when the optimal edge at
+        ``tau*`` breaks a limit, the same two states are joined by the fixed-time
+        minimum-effort cubic of the smallest duration ``tau >= tau*`` that keeps both
+        (:meth:`fit_time`), at cost ``c(tau) >= c(tau*)``. A state faster than
+        ``max_speed`` (a measured start) raises the edge's speed limit to its own speed,
+        so every pair has a fitting edge. :meth:`arrival_time` and :meth:`cost` stay the
+        unconstrained optimum (a lower bound on the fitted cost).
 
     Examples
     --------
@@ -196,6 +165,14 @@ class DoubleIntegrator:
     4.84707681
     >>> model.arrival_time([[0, 0, 0, 0], [1, 0, 0, 0]], [0, 0, 0, 0])
     array([0.        , 2.05976714])
+
+    With limits, an edge from rest to 1 m/s after 0.5 m fits at constant acceleration:
+
+    >>> limited = kp.DoubleIntegrator(r=0.02, max_accel=1.0)
+    >>> round(float(limited.fit_time([0, 0, 0, 0], [0.5, 0, 1, 0])), 12)
+    1.0
+    >>> limited.steer([0, 0, 0, 0], [0.5, 0, 1, 0]).max_control() <= 1.0 + 1e-12
+    True
     """
 
     __slots__ = ("max_accel", "max_speed", "r")
@@ -212,10 +189,6 @@ class DoubleIntegrator:
         if math.isfinite(self.max_accel):
             extra += f", max_accel={self.max_accel}"
         return f"DoubleIntegrator(r={self.r}{extra})"
-
-    @property
-    def has_limits(self) -> bool:
-        return math.isfinite(self.max_speed) or math.isfinite(self.max_accel)
 
     @staticmethod
     def _pair(x0, x1) -> tuple[np.ndarray, np.ndarray]:
@@ -261,13 +234,42 @@ class DoubleIntegrator:
         t0 = float(t0)
         if not math.isfinite(t0):
             raise InvalidInputError(f"t0: expected a finite number, got {t0!r}")
-        tau, _ = solve_tau(x0, x1, self.r)
-        tau = float(tau)
+        tau = float(self._fit(x0, x1)[0])
         coeffs = hermite_coeffs(x0, x1, tau)[None]
         return Trajectory._trusted(np.array([t0, t0 + tau]), coeffs)
 
+    def _fit(self, x0: np.ndarray, x1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        tau, cost = solve_tau(x0, x1, self.r)
+        if math.isinf(self.max_speed) and math.isinf(self.max_accel):
+            return tau, cost
+        shape = tau.shape
+        a = np.ascontiguousarray(np.broadcast_to(x0, shape + (4,)).reshape(-1, 4))
+        b = np.ascontiguousarray(np.broadcast_to(x1, shape + (4,)).reshape(-1, 4))
+        out = np.empty(a.shape[0])
+        fit_durations(a, b, np.ascontiguousarray(tau.reshape(-1)), self.max_speed, self.max_accel, out)
+        fitted = out.reshape(shape)
+        return fitted, np.where(fitted == tau, cost, cost_at(x0, x1, fitted, self.r))
+
+    def fit(self, x0, x1) -> tuple[np.ndarray, np.ndarray]:
+        """``(tau, c(tau))`` of the fitted edges: the smallest ``tau >= tau*`` at which the
+        fixed-time minimum-effort cubic keeps the limits, and its cost (see the class
+        notes). Without limits this is :meth:`solve`. Shapes (..., 4) -> (...), (...)."""
+        x0, x1 = self._pair(x0, x1)
+        tau, cost = self._fit(x0, x1)
+        return tau[()], cost[()]
+
+    def fit_time(self, x0, x1) -> np.ndarray:
+        """Duration [s] of the fitted edge (:meth:`fit`); ``tau*`` where it already fits.
+
+        Speed-fitting durations form a ray ``[tau_v, inf)`` (found by Newton steps that
+        approach it from the infeasible side, where the peak speed is convex in
+        ``1/tau``); acceleration-fitting ones are bounded by roots of two depressed
+        quartics (found in closed form). Shapes (..., 4), (..., 4) -> (...).
+        """
+        return self.fit(x0, x1)[0]
+
     def within_limits(self, x0, x1) -> np.ndarray:
-        """Whether the optimal edge ``x0 -> x1`` keeps ``|v| <= max_speed`` and
+        """Whether the unconstrained optimal edge ``x0 -> x1`` (at ``tau*``) keeps ``|v| <= max_speed`` and
         ``|u| <= max_accel`` over its whole duration (exact, per pair)."""
         x0, x1 = self._pair(x0, x1)
         tau, _ = solve_tau(x0, x1, self.r)

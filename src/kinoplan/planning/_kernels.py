@@ -53,9 +53,10 @@ import math
 
 import numpy as np
 
+from .._cubic import hermite_into
 from .._jit import njit
-from ..dynamics.double_integrator import solve_pair
-from ..dynamics.limits import edge_within_limits_scalar
+from ..dynamics.double_integrator import cost_at_pair, solve_pair
+from ..dynamics.limits import fit_duration
 from ..world.collision import edge_first_contact
 
 # nf rows
@@ -80,7 +81,7 @@ REWIRE_REJECTED = 7  # rewires refused because the shifted subtree would collide
 REJECTED = 8  # samples with no free parent
 GOAL_SAMPLES = 9  # goal samples drawn
 FIRST_SOLUTION = 10  # iteration at which the goal was first reached (-1: not yet)
-LIMIT_REJECTED = 11  # candidate edges refused by the hard limits
+LIMIT_FITTED = 11  # candidate edges stretched to fit the hard limits
 N_COUNTERS = 12
 
 # fp (float parameters)
@@ -144,25 +145,6 @@ def cost_lower_bound(x0, x1, sqrt_r, a_coef):
         if lb > best:
             best = lb
     return best
-
-
-@njit
-def hermite_into(x0, x1, tau, out):
-    """Write the cubic (2, 4) from ``x0`` to ``x1`` in ``tau`` seconds into ``out``."""
-    for ax in range(2):
-        p0 = x0[ax]
-        v0 = x0[2 + ax]
-        p1 = x1[ax]
-        v1 = x1[2 + ax]
-        out[ax, 0] = p0
-        out[ax, 1] = v0
-        if tau > 0.0:
-            dp = p1 - p0
-            out[ax, 2] = (3.0 * dp - (2.0 * v0 + v1) * tau) / (tau * tau)
-            out[ax, 3] = (-2.0 * dp + (v0 + v1) * tau) / (tau * tau * tau)
-        else:
-            out[ax, 2] = 0.0
-            out[ax, 3] = 0.0
 
 
 @njit
@@ -321,11 +303,30 @@ def _solve_into(xs, i, x, backward, r, k, keys, idx, taus, count, counters):
 
 
 @njit
+def fit_edge(x0, x1, tau, cost, fp, cbuf, counters):
+    """The edge ``x0 -> x1`` made to fit the hard limits: the smallest duration ``>= tau``
+    (``tau*``) at which the cubic keeps them (:func:`kinoplan.dynamics.limits.fit_duration`),
+    written to ``cbuf``, and its duration and cost ``c(tau) >= c(tau*) = cost``.
+
+    Without limits this is the optimal edge itself, unchanged.
+    """
+    max_speed = fp[FP_MAX_SPEED]
+    max_accel = fp[FP_MAX_ACCEL]
+    if max_speed == math.inf and max_accel == math.inf:
+        hermite_into(x0, x1, tau, cbuf)
+        return tau, cost
+    fitted = fit_duration(x0, x1, tau, max_speed, max_accel, cbuf)
+    if fitted == tau:
+        return tau, cost
+    counters[LIMIT_FITTED] += 1
+    return fitted, cost_at_pair(x0, x1, fitted, fp[FP_R])
+
+
+@njit
 def edge_is_free(
     c,
     t_start,
     tau,
-    fp,
     counters,
     piece_lo,
     piece_hi,
@@ -336,10 +337,8 @@ def edge_is_free(
     piece_owner,
     field,
 ):
-    """Hard limits, then the exact first-contact check of one edge at its real times."""
-    if not edge_within_limits_scalar(c, tau, fp[FP_MAX_SPEED], fp[FP_MAX_ACCEL]):
-        counters[LIMIT_REJECTED] += 1
-        return False
+    """The exact first-contact check of one edge at its real times (limits hold by
+    construction: every edge comes from :func:`fit_edge`)."""
     counters[CHECKS] += 1
     hit = edge_first_contact(
         c, t_start, tau, piece_lo, piece_hi, piece_origin, piece_coeffs, piece_radius, piece_growth, piece_owner, field
@@ -372,8 +371,11 @@ def choose_parent(
     """Lazy choose-parent (Algorithm 1, lines 5-8): sort candidates by cost-to-come plus
     edge cost, check the cheapest first and stop at the first free one.
 
-    Only candidates with total below ``bound`` are tried. Returns the position in the
-    candidate lists of the chosen parent, or -1; ``cbuf`` holds its edge's cubic.
+    With hard limits a candidate's edge is fitted when it comes up
+    (:func:`fit_edge`); if that raises its cost, it goes back into the queue at its new
+    total, so the choice stays exact among the candidates. Only candidates with total
+    below ``bound`` are tried. Returns the position in the candidate lists of the chosen
+    parent, or -1; ``taus`` and ``keys`` then hold its (fitted) edge, ``cbuf`` its cubic.
     """
     # Re-key by total cost (insertion sort over <= k entries; k is O(log n)).
     order = np.empty(count, dtype=np.int64)
@@ -387,17 +389,35 @@ def choose_parent(
             m -= 1
         total[m] = tj
         order[m] = j
-    for m in range(count):
+    fitted = np.zeros(count, dtype=np.bool_)
+    m = 0
+    while m < count:
         if not total[m] < bound:
             break
         j = order[m]
         q = idx[j]
-        hermite_into(xs[q], x, taus[j], cbuf)
+        if fitted[j]:
+            hermite_into(xs[q], x, taus[j], cbuf)
+        else:
+            fitted[j] = True
+            tau, c = fit_edge(xs[q], x, taus[j], keys[j], fp, cbuf, counters)
+            if tau != taus[j]:
+                # Dearer now: re-queue at the new total (entries after m stay sorted).
+                taus[j] = tau
+                keys[j] = c
+                t_new = nf[C, q] + c
+                p = m
+                while p + 1 < count and total[p + 1] <= t_new:
+                    total[p] = total[p + 1]
+                    order[p] = order[p + 1]
+                    p += 1
+                total[p] = t_new
+                order[p] = j
+                continue
         if edge_is_free(
             cbuf,
             nf[T, q],
             taus[j],
-            fp,
             counters,
             piece_lo,
             piece_hi,
@@ -409,6 +429,7 @@ def choose_parent(
             field,
         ):
             return j
+        m += 1
     return -1
 
 
@@ -670,15 +691,15 @@ def insert_state(
     count = nearest(xs, 1, n, xn, False, r, k, keys, idx, taus, lb2, guess, 1, counters, order, bucket)
     for j in range(count):
         q = idx[j]
-        c_new = nf[C, new] + keys[j]
-        if not c_new < nf[C, q]:
+        if not nf[C, new] + keys[j] < nf[C, q]:
             continue
-        hermite_into(xn, xs[q], taus[j], cbuf)
+        tau, c = fit_edge(xn, xs[q], taus[j], keys[j], fp, cbuf, counters)
+        if not nf[C, new] + c < nf[C, q]:
+            continue
         if not edge_is_free(
             cbuf,
             nf[T, new],
-            taus[j],
-            fp,
+            tau,
             counters,
             piece_lo,
             piece_hi,
@@ -695,7 +716,7 @@ def insert_state(
             ni,
             ec,
             q,
-            nf[T, new] + taus[j],
+            nf[T, new] + tau,
             tnew,
             counters,
             piece_lo,
@@ -709,19 +730,18 @@ def insert_state(
         ):
             counters[REWIRE_REJECTED] += 1
             continue
-        set_parent(xs, nf, ni, ec, q, new, taus[j], keys[j], cbuf)
+        set_parent(xs, nf, ni, ec, q, new, tau, c, cbuf)
         counters[REWIRES] += 1
 
     # The goal is always among the rewiring candidates (Algorithm 1, line 9: T ∪ {q_goal}).
     tau, c = solve_pair(xn, xs[goal_slot], r)
     counters[SOLVES] += 1
     if tau >= MIN_EDGE_DURATION and nf[C, new] + c < nf[C, goal_slot]:
-        hermite_into(xn, xs[goal_slot], tau, cbuf)
-        if edge_is_free(
+        tau, c = fit_edge(xn, xs[goal_slot], tau, c, fp, cbuf, counters)
+        if nf[C, new] + c < nf[C, goal_slot] and edge_is_free(
             cbuf,
             nf[T, new],
             tau,
-            fp,
             counters,
             piece_lo,
             piece_hi,
@@ -874,7 +894,6 @@ def check_edge(
     c,
     t_start,
     tau,
-    fp,
     counters,
     piece_lo,
     piece_hi,
@@ -890,7 +909,6 @@ def check_edge(
         c,
         t_start,
         tau,
-        fp,
         counters,
         piece_lo,
         piece_hi,

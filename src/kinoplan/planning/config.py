@@ -69,16 +69,19 @@ class PlannerConfig:
         measured: 2.0 is ~25 % faster at 1000 nodes for ~2 % higher cost, 6.0 the reverse.
     max_speed, max_accel : float
         Optional hard limits ``|v| <= max_speed`` [m/s] and ``|u| <= max_accel`` [m/s²]
-        (Euclidean norms), checked exactly on every edge. Default ``inf``: only the soft
-        limit through ``r``, as in the paper.
+        (Euclidean norms), kept by construction: every edge is fitted, i.e. joined in the
+        smallest duration ``tau >= tau*`` at which it keeps them (a start faster than
+        ``max_speed`` may keep its own speed while it slows down). Default ``inf``: only
+        the soft limit through ``r``, as in the paper.
     brake_decel : float
         Deceleration [m/s²] of the braking trajectory put on every result (what to do
         when there is no plan). Default 3.0, a firm but safe stop for an MSL base;
         capped at ``max_accel``.
     try_direct : bool
         Try the direct start-to-goal edge first. ``c*`` is the exact optimum of the
-        obstacle-free problem, so when that edge is free (and within the limits) it is
-        the optimal plan and the planner returns at once. Default True.
+        obstacle-free problem, so when that edge is free and fits the limits as it is, it
+        is the optimal plan and the planner returns at once; a direct edge that had to be
+        fitted is kept as a first solution while the tree grows. Default True.
     reuse_previous : bool
         When ``plan(..., previous=...)`` is given, insert the remaining waypoints of the
         previous plan before sampling (re-timed and re-checked from the new start).

@@ -127,12 +127,14 @@ class PlanStats:
         Accepted rewires, goal re-parenting included.
     rewires_rejected : int
         Rewires refused because the re-timed subtree would have collided.
-    limit_rejections : int
-        Candidate edges refused by the hard limits.
+    limit_fits : int
+        Candidate edges stretched to fit the hard limits (``PlannerConfig.max_speed``,
+        ``max_accel``): joined in the smallest duration above ``tau*`` that keeps them.
     first_solution_iteration : int
         Iteration at which the goal was first reached; 0 for the direct edge, -1 never.
     direct : bool
-        Whether the direct start-to-goal edge was free (and so returned, being optimal).
+        Whether the direct start-to-goal edge was free and fitted the limits as it was
+        (and so was returned, being optimal).
     compute_time_ms : float
         Wall-clock time of the whole call [ms].
     stopped_by : str
@@ -148,7 +150,7 @@ class PlanStats:
     exact_solves: int = 0
     rewires: int = 0
     rewires_rejected: int = 0
-    limit_rejections: int = 0
+    limit_fits: int = 0
     first_solution_iteration: int = -1
     direct: bool = False
     compute_time_ms: float = 0.0

@@ -20,6 +20,13 @@ right:
   cost-to-come plus edge cost, collision-checked cheapest first, the first free one wins.
 * **Direct edge first.** ``c*(start, goal)`` is the exact optimum of the obstacle-free
   problem, so if that edge is free it is the optimal plan and is returned at once.
+  With hard limits that holds only when the optimal edge already fits; a direct edge
+  that had to be fitted is kept as the goal's first parent while the tree grows on.
+* **Limits by construction.** With ``max_speed`` / ``max_accel`` every candidate edge is
+  *fitted*: joined in the smallest duration ``tau >= tau*`` at which the cubic keeps
+  the limits (:func:`kinoplan.dynamics.limits.fit_duration`), at cost
+  ``c(tau) >= c(tau*)``, so the lower bounds and the k-nearest search by ``c*`` stay
+  valid, and a candidate whose cost rose is re-queued at its new cost.
 * **Replanning** can seed the tree with what remains of the previous plan.
 * **Anytime**, with OMPL-style :class:`~kinoplan.planning.termination.Termination`; the
   compiled loop runs in chunks and termination is polled between them.
@@ -143,7 +150,7 @@ def plan(
     if run.trivial():
         return run.finish(PlanStatus.SOLVED, "direct")
     if config.try_direct and run.direct():
-        return run.finish(PlanStatus.SOLVED, "direct")
+        return run.finish(PlanStatus.SOLVED, "direct")  # optimal: nothing can beat it
     seeds = _seeds(previous, start_time, goal, config) if config.reuse_previous else np.empty((0, 4))
     stopped_by = run.grow(gen, seeds, termination)
     return run.finish(PlanStatus.SOLVED if run.goal_reached else PlanStatus.NO_SOLUTION, stopped_by)
@@ -256,18 +263,23 @@ class _Run:
     # -- the algorithm ----------------------------------------------------------------------
 
     def direct(self) -> bool:
-        """Try the direct start-to-goal edge; connect the goal through it when free."""
+        """Try the direct start-to-goal edge and connect the goal through it when free.
+
+        Returns whether that plan is optimal (and planning can stop): when the optimal
+        edge fits the limits as it is. A direct edge that had to be fitted is kept as the
+        goal's parent, but the tree must grow on (a fitted single cubic is no optimum).
+        """
         tau, cost = K.solve_pair(self.start, self.goal, self.config.r)
         if tau < K.MIN_EDGE_DURATION:
             return False
         cbuf = np.zeros((2, 4))
-        K.hermite_into(self.start, self.goal, tau, cbuf)
-        if not K.check_edge(cbuf, self.start_time, tau, self.fp, self.counters, *self.packed):
+        fitted, cost = K.fit_edge(self.start, self.goal, tau, cost, self.fp, cbuf, self.counters)
+        if not K.check_edge(cbuf, self.start_time, fitted, self.counters, *self.packed):
             return False
-        K.set_parent(self.xs, self.nf, self.ni, self.ec, self.goal_slot, 0, tau, cost, cbuf)
-        self.direct_used = True
+        K.set_parent(self.xs, self.nf, self.ni, self.ec, self.goal_slot, 0, fitted, cost, cbuf)
         self.counters[K.FIRST_SOLUTION] = 0
-        return True
+        self.direct_used = fitted == tau
+        return self.direct_used
 
     def _draw(self, gen: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """A block of samples: goal flags, positions uniform in the field less the margin,
@@ -394,7 +406,7 @@ class _Run:
             exact_solves=int(c[K.SOLVES]),
             rewires=int(c[K.REWIRES]),
             rewires_rejected=int(c[K.REWIRE_REJECTED]),
-            limit_rejections=int(c[K.LIMIT_REJECTED]),
+            limit_fits=int(c[K.LIMIT_FITTED]),
             first_solution_iteration=int(c[K.FIRST_SOLUTION]),
             direct=self.direct_used,
             compute_time_ms=1e3 * (time.perf_counter() - self.t_call),
