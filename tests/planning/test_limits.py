@@ -14,6 +14,7 @@ from kinoplan.dynamics.limits import (
     edge_max_speed_scalar,
     edge_within_limits_scalar,
 )
+from kinoplan.dynamics import cruise_profile
 from kinoplan.trajectory import hermite_coeffs
 
 
@@ -142,3 +143,23 @@ def test_limits_bind(warm_planner):
     assert limited.cost > free.cost
     fitted_direct = kp.DoubleIntegrator(0.5, max_speed=0.8 * vmax).fit(start, goal)[1]
     assert limited.cost <= fitted_direct * (1 + 1e-12)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_trapezoid_seeds_plan_near_time_optimal(warm_planner, seed):
+    """Seeded with the accelerate-cruise-brake profile, the limited planner drives it: a
+    single cubic would need 1.5 d / v (9.4 s here), the trapezoid d / v + v / a (7.3 s)."""
+    world = kp.World([], kp.Field.msl())
+    start, goal = np.array([-8.0, -5.0, 0.0, 0.0]), np.array([8.0, 5.0, 0.0, 0.0])
+    v, a = 3.0, 3.0
+    d = float(np.hypot(*(goal[:2] - start[:2])))
+    assert d == pytest.approx(18.87, abs=0.01)
+    seed_traj = cruise_profile(start, goal[:2], max_speed=v, max_accel=a)
+    cfg = kp.PlannerConfig(r=0.02, max_speed=v, max_accel=a)
+    result = kp.plan(world, start, goal, cfg, rng=seed, previous=seed_traj)
+    assert result and result.stats.seeds == 2
+    assert result.trajectory.duration <= 1.02 * (d / v + v / a)
+    assert result.trajectory.max_speed() <= v * (1 + 1e-9)
+    assert result.trajectory.max_control() <= a * (1 + 1e-9)
+    check_solution(world, result, start, goal, 0.02, 0.0)
+    check_tree(world, result.tree, 0.02, 0.0, max_speed=v, max_accel=a)
