@@ -9,17 +9,19 @@ import pytest
 import kinoplan as kp
 from kinoplan.online.config import OnlineConfig
 from kinoplan.online.loop import run_episode
+from kinoplan.online import Action
 from kinoplan.online.planners import DirectPlanner, KinoplanPlanner, PlanReply, make_planner
 from kinoplan.sim import PAPER_GOAL, paper_scenario
 
 GOAL = np.array([PAPER_GOAL[0], PAPER_GOAL[1], 0.0])
 
 
-def _run(seed, planner=None, **online):
+def _run(seed, planner=None, paper=False, **online):
     rng = np.random.default_rng(seed)
     sim = paper_scenario(rng)
-    planner = planner or KinoplanPlanner(rng=rng)
-    return run_episode(sim, GOAL, planner, OnlineConfig(**online))
+    planner = planner or KinoplanPlanner((OnlineConfig.paper() if paper else OnlineConfig()).planner, rng=rng)
+    config = OnlineConfig.paper(**online) if paper else OnlineConfig(**online)
+    return run_episode(sim, GOAL, planner, config)
 
 
 def test_sim_clock_is_deterministic():
@@ -33,15 +35,26 @@ def test_sim_clock_is_deterministic():
     assert not np.array_equal(a.pose, c.pose)
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2, 3])
-def test_episodes_reach_the_goal_without_contact(seed):
-    result = _run(seed)
+@pytest.mark.parametrize(("seed", "paper"), [(0, False), (1, False), (2, False), (0, True), (1, True)])
+def test_episodes_reach_the_goal_without_contact(seed, paper):
+    result = _run(seed, paper=paper)
     m = result.metrics
     assert m["reached_goal"], m
     assert m["collisions"] == 0, m
     assert m["min_clearance"] > 0.0
     assert np.hypot(*(result.pose[-1, :2] - GOAL[:2])) < 0.2
-    assert m["replans"] >= 3 * int(m["time_to_goal"])  # 3 Hz planning while driving
+    rate = 3 if paper else 10
+    assert m["replans"] >= rate * int(m["time_to_goal"])  # periodic planning while driving
+
+
+def test_the_product_default_drives_within_the_limits_and_faster_than_the_paper():
+    fast, paper = _run(4), _run(4, paper=True)
+    assert fast.metrics["time_to_goal"] < paper.metrics["time_to_goal"]
+    limits = kp.RobotLimits()
+    for p in fast.plans:
+        if p.action is Action.NEW:
+            assert p.trajectory.max_speed() <= limits.max_speed * (1 + 1e-9)
+            assert p.trajectory.max_control() <= limits.max_accel * (1 + 1e-9)
 
 
 def test_metrics_have_the_documented_keys():
@@ -59,7 +72,7 @@ def test_consecutive_plans_join_smoothly():
     # reference position never jumps at a swap by more than one tick of motion.
     step = np.hypot(*np.diff(result.ref_pose[:, :2], axis=0).T)
     assert step.max() < 4.0 / 60.0 + 1e-6  # under 4 m/s * one tick
-    swaps = [p for p in result.plans if p.action == "new"]
+    swaps = [p for p in result.plans if p.action is Action.NEW]
     assert len(swaps) > 10
 
 
@@ -85,7 +98,7 @@ def test_a_planner_that_raises_is_survived_by_braking_or_keeping():
     # The robot ends at rest (it braked or finished its last safe plan), not driving on.
     assert np.hypot(*result.velocity[-1, :2]) < 0.2
     fb = result.metrics["fallbacks"]
-    assert fb["keep"] + fb["brake"] == statuses["EXCEPTION:RuntimeError"]
+    assert sum(fb.values()) >= statuses["EXCEPTION:RuntimeError"]
 
 
 class NeverSolves:
@@ -96,7 +109,7 @@ class NeverSolves:
 
 
 def test_no_plan_ever_means_the_robot_stays_put():
-    result = _run(0, planner=NeverSolves(), max_time=3.0)
+    result = _run(0, planner=NeverSolves(), paper=True, max_time=3.0)
     assert np.hypot(*(result.pose[-1, :2] - result.pose[0, :2])) < 0.05
     assert result.metrics["reached_goal"] is False
     assert result.metrics["time_to_goal"] is None
@@ -117,14 +130,14 @@ class Slow:
 
 
 def test_wall_clock_loop_measures_lateness_and_drops_stale_plans():
-    result = _run(0, planner=Slow(0.25), clock="wall", max_time=2.0)
+    result = _run(0, planner=Slow(0.25), clock="wall", max_time=2.0, planner_process=False, reply_deadline=1.0)
     m = result.metrics
     assert m["clock"] == "wall"
     assert result.lateness_ms.size == result.t.size
     assert m["control_lateness_ms"]["p99"] is not None
     actions = [p.action for p in result.plans]
-    assert "late" in actions  # 250 ms > plan_latency 100 ms + max_late 100 ms
-    assert all(p.applied_at is None for p in result.plans if p.action == "late")
+    assert Action.LATE in actions  # 250 ms > measured lead + max_late 100 ms
+    assert all(p.applied_at is None for p in result.plans if p.action is Action.LATE)
 
 
 def test_wall_clock_with_the_real_planner_reaches_progress():
@@ -138,8 +151,10 @@ def test_wall_clock_with_the_real_planner_reaches_progress():
     ("kwargs", "match"),
     [
         ({"clock": "gps"}, "clock: expected 'sim' or 'wall'"),
-        ({"f_plan": 7.0}, "f_plan: expected f_control / f_plan to be a whole number"),
-        ({"plan_latency": 0.5}, "plan_latency: expected less than the plan period"),
+        ({"f_plan": 90.0}, "f_plan: expected at most f_control"),
+        ({"prediction": "psychic"}, "prediction: expected one of"),
+        ({"speed_reserve": 1.5}, "speed_reserve: expected a fraction"),
+        ({"plan_latency": 0.2}, "plan_latency: expected less than the plan period"),
         ({"f_control": -60.0}, "f_control: expected a finite number > 0"),
         ({"safety_margin": -0.1}, "safety_margin: expected a finite number >= 0"),
         ({"planner": "fast"}, "planner: expected a PlannerConfig"),

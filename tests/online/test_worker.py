@@ -1,13 +1,16 @@
-"""The wall-clock planner worker process: replies like the in-process planner, and a dead
-worker becomes a status, not a crash."""
+"""The wall-clock planner worker: replies like the in-process planner; death, a hang and a
+failed start-up are statuses and restarts, never a stranded robot or a process that hangs."""
 
 import os
+import signal
+import time
 
 import numpy as np
 
 import kinoplan as kp
-from kinoplan.online.planners import DirectPlanner, PlanRequest
-from kinoplan.online.worker import ProcessPlanner
+from kinoplan.online.planners import DirectPlanner
+from kinoplan.online.protocol import PlanRequest
+from kinoplan.online.worker import PlannerWorker, ProcessPlanner, ThreadWorker
 
 
 class Dies:
@@ -19,10 +22,39 @@ class Dies:
         os._exit(3)
 
 
+class DiesAtStart:
+    name = "dies-at-start"
+
+    def warmup(self):
+        os._exit(4)
+
+    def __call__(self, request):  # pragma: no cover - never reached
+        raise AssertionError
+
+
+class Sleeps:
+    name = "sleeps"
+
+    def __init__(self, seconds):
+        self.seconds = seconds
+        self.inner = DirectPlanner()
+
+    def __call__(self, request):
+        time.sleep(self.seconds)
+        return self.inner(request)
+
+
 def _request():
     return PlanRequest(
         world=kp.World(), start=np.array([-1.0, 0.0, 0.0, 0.0]), start_time=0.1, goal=np.array([1.0, 0.0, 0.0, 0.0])
     )
+
+
+def _wait(predicate, timeout=60.0):
+    end = time.monotonic() + timeout
+    while not predicate():
+        assert time.monotonic() < end, "timed out waiting"
+        time.sleep(0.01)
 
 
 def test_worker_answers_like_the_planner_in_process():
@@ -34,11 +66,73 @@ def test_worker_answers_like_the_planner_in_process():
     np.testing.assert_allclose(reply.trajectory.coeffs, local.trajectory.coeffs)
 
 
-def test_a_dead_worker_is_a_status():
-    remote = ProcessPlanner(Dies())
+def test_a_dead_worker_is_a_status_and_is_restarted():
+    worker = PlannerWorker(Dies(), deadline=5.0)
     try:
-        reply = remote(_request())
-        assert not reply.solved and reply.status == "WORKER_DIED"
-        assert not remote(_request()).solved  # and it stays a status on later calls
+        _wait(lambda: worker.ready)
+        assert worker.submit(_request())
+        _wait(lambda: (r := worker.poll()) is not None and setattr(worker, "_last", r) is None)
+        assert worker._last.status == "WORKER_DIED" and not worker._last.solved
+        assert worker.restarts == 1
+        _wait(lambda: worker.ready)  # a fresh child
     finally:
-        remote.close()
+        worker.close()
+
+
+def test_a_hung_worker_is_killed_after_the_deadline_and_replaced():
+    worker = PlannerWorker(DirectPlanner(), deadline=0.3)
+    try:
+        _wait(lambda: worker.ready)
+        pid = worker.pid
+        os.kill(pid, signal.SIGSTOP)  # hangs without dying
+        assert worker.submit(_request())
+        _wait(lambda: (r := worker.poll()) is not None and setattr(worker, "_last", r) is None)
+        assert worker._last.status == "WORKER_HUNG"
+        _wait(lambda: worker.ready)
+        assert worker.pid != pid
+        assert worker.submit(_request())
+        _wait(lambda: (r := worker.poll()) is not None and setattr(worker, "_last", r) is None)
+        assert worker._last.solved
+    finally:
+        worker.close()
+    # The stopped child was killed (SIGKILL ends even a stopped process).
+    _wait(lambda: not _alive(pid), timeout=10.0)
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    with open(f"/proc/{pid}/stat") as f:  # a zombie is dead
+        return f.read().split()[2] != "Z"
+
+
+def test_a_worker_that_dies_at_start_up_is_retried_with_back_off_and_never_blocks():
+    worker = PlannerWorker(DiesAtStart(), deadline=1.0)
+    try:
+        tick = time.monotonic()
+        assert not worker.submit(_request())  # refused at once, not waited for
+        _wait(lambda: worker.ready or worker.restarts >= 2)
+        assert worker.restarts >= 2 and not worker.ready
+        assert time.monotonic() - tick < 60.0
+    finally:
+        worker.close()
+
+
+def test_close_kills_a_stopped_worker():
+    worker = PlannerWorker(DirectPlanner())
+    _wait(lambda: worker.ready)
+    pid = worker.pid
+    os.kill(pid, signal.SIGSTOP)
+    worker.close()
+    _wait(lambda: not _alive(pid), timeout=10.0)
+
+
+def test_thread_worker_does_not_block_submit_and_replaces_a_hung_thread():
+    worker = ThreadWorker(Sleeps(0.5), deadline=0.1)
+    assert worker.submit(_request())
+    assert worker.poll() is None  # it returned while the planner still sleeps
+    _wait(lambda: (r := worker.poll()) is not None and setattr(worker, "_last", r) is None)
+    assert worker._last.status == "WORKER_HUNG" and worker.restarts == 1
+    worker.close()

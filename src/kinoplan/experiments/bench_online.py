@@ -1,8 +1,12 @@
 """``kinoplan bench online``: the same randomised episodes under several planners.
 
-Planners: ``kinoplan`` (paper settings: 3 Hz, 75 nodes), ``static-replan``, ``direct``,
-``sampling`` (see :mod:`kinoplan.online.planners`) and ``kinoplan@10Hz``, the same planner
-replanning at 10 Hz, which its speed allows.
+Rows: ``kinoplan`` (the product default: limits by construction, 10 Hz plus event
+replanning, the dodging safety layer, pursuit prediction), ``paper`` (the paper's
+settings: 3 Hz, 75 nodes, r = 0.5, soft limits), ``kinoplan-cv`` (the product default
+with constant-velocity prediction only: what the pursuit model buys), the baselines
+``sampling``, ``static-replan`` and ``direct`` behind the same runtime (see
+:mod:`kinoplan.online.planners`), and ``orca``, the standard reactive method (RVO2 via
+``pyrvo``, the ``orca`` extra), steering the same robot.
 
 Each episode is the paper's corner-to-corner crossing among 8 moving robots (up to
 1.5 m/s; crossing, wandering and chasing behaviours), seeded so that every planner meets
@@ -26,11 +30,32 @@ import numpy as np
 
 __all__ = ["PLANNER_NAMES", "run", "summarise"]
 
-PLANNER_NAMES = ("kinoplan", "static-replan", "direct", "sampling", "kinoplan@10Hz")
+PLANNER_NAMES = ("kinoplan", "paper", "kinoplan-cv", "sampling", "static-replan", "direct", "orca")
 
-#: Variants beyond the paper's settings: the planner name, then online-loop overrides.
-#: At ~1 ms per 75-node plan, kinoplan can replan at 10 Hz where the paper managed 3.
-VARIANTS = {"kinoplan@10Hz": ("kinoplan", {"f_plan": 10.0, "plan_latency": 0.05})}
+#: Row label -> (back end, runtime settings). Baselines run behind the product runtime,
+#: so the rows differ in the planner alone.
+VARIANTS = {
+    "kinoplan": ("kinoplan", {}),
+    "paper": ("kinoplan", "paper"),
+    "kinoplan-cv": ("kinoplan", {"prediction": "constant"}),
+    "sampling": ("sampling", {}),
+    "static-replan": ("static-replan", {}),
+    "direct": ("direct", {}),
+    "orca": ("orca", {}),
+}
+
+
+def variant_config(label: str):
+    """The :class:`~kinoplan.OnlineConfig` and back end name of a row label."""
+    from ..errors import InvalidInputError
+    from ..online.config import OnlineConfig
+
+    try:
+        name, overrides = VARIANTS[label]
+    except KeyError:
+        raise InvalidInputError(f"planners: expected some of {sorted(VARIANTS)}, got {label!r}") from None
+    config = OnlineConfig.paper() if overrides == "paper" else OnlineConfig(**overrides)
+    return name, config
 
 
 def _warm() -> None:
@@ -44,11 +69,10 @@ def _warm() -> None:
 
 
 def _one(planner: str, seed: int) -> dict:
-    from ..online.config import OnlineConfig
     from .episode import episode
 
-    name, overrides = VARIANTS.get(planner, (planner, {}))
-    m = episode(seed=seed, planner=name, sections={"online": OnlineConfig(**overrides)}).metrics
+    name, config = variant_config(planner)
+    m = episode(seed=seed, planner=name, sections={"online": config}).metrics
     return {**m, "planner": planner, "seed": seed}  # the label, not the back end's own name
 
 
@@ -58,11 +82,17 @@ def _median(values) -> float | None:
 
 
 def summarise(episodes: list[dict], planners=PLANNER_NAMES) -> list[dict]:
+    from .stats import bootstrap_median_ci, wilson
+
     rows = []
     for name in planners:
         eps = [e for e in episodes if e["planner"] == name]
         if not eps:
             continue
+        n = len(eps)
+        contact = sum(e["collisions"] > 0 for e in eps)
+        success = sum(e["reached_goal"] and e["collisions"] == 0 for e in eps)
+        ttg_ci = bootstrap_median_ci([e["time_to_goal"] for e in eps])
         rows.append(
             {
                 "planner": name,
@@ -74,27 +104,49 @@ def summarise(episodes: list[dict], planners=PLANNER_NAMES) -> list[dict]:
                 "min_clearance_median": _median([e["min_clearance"] for e in eps]),
                 "plan_time_ms_median": _median([e["plan_time_ms"]["median"] for e in eps]),
                 "plan_time_ms_p99_median": _median([e["plan_time_ms"]["p99"] for e in eps]),
-                "brakes_per_episode": float(np.mean([e["fallbacks"]["brake"] for e in eps])),
+                "brakes_per_episode": float(np.mean([e["fallbacks"].get("brake", 0) for e in eps])),
+                "collision_rate_ci95": wilson(contact, n),
+                "success_rate_ci95": wilson(success, n),
+                "time_to_goal_median_ci95": ttg_ci,
+                "seeds": [min(e["seed"] for e in eps), max(e["seed"] for e in eps)],
             }
         )
     return rows
 
 
 def _markdown(rows: list[dict]) -> str:
-    cols = [
+    head = [
         "planner",
         "episodes",
-        "success_rate",
-        "collision_rate",
-        "reached_rate",
-        "time_to_goal_median",
-        "min_clearance_median",
-        "plan_time_ms_median",
-        "brakes_per_episode",
+        "success (95 % CI)",
+        "episodes with contact (95 % CI)",
+        "median time to goal [s] (95 % CI)",
+        "median min clearance [m]",
+        "median plan time [ms]",
     ]
-    fmt = lambda v: "–" if v is None else (f"{v:.3f}" if isinstance(v, float) else str(v))  # noqa: E731
-    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    lines += ["| " + " | ".join(fmt(r[c]) for c in cols) + " |" for r in rows]
+
+    def pct(v, ci):
+        return f"{100 * v:.1f} % ({100 * ci[0]:.1f}–{100 * ci[1]:.1f})"
+
+    def ttg(r):
+        if r["time_to_goal_median"] is None:
+            return "–"
+        ci = r["time_to_goal_median_ci95"]
+        return f"{r['time_to_goal_median']:.2f} ({ci[0]:.2f}–{ci[1]:.2f})"
+
+    fmt = lambda v: "–" if v is None else f"{v:.3f}"  # noqa: E731
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        cells = [
+            r["planner"],
+            str(r["episodes"]),
+            pct(r["success_rate"], r["success_rate_ci95"]),
+            pct(r["collision_rate"], r["collision_rate_ci95"]),
+            ttg(r),
+            fmt(r["min_clearance_median"]),
+            fmt(r["plan_time_ms_median"]),
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 

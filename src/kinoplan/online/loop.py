@@ -84,7 +84,8 @@ def run_episode(
         kinoplan's :class:`~kinoplan.sim.Simulator` or anything with its face.
     goal_pose : (3,) array_like
     planner : str or Planner, optional
-        Back end name or object (default ``"kinoplan"``).
+        Back end name or object (default ``"kinoplan"``); ``"orca"`` drives the robot with
+        the ORCA baseline (:class:`~kinoplan.online.orca.OrcaController`) instead.
     config : OnlineConfig, optional
         Default: the product default.
     limits : RobotLimits, optional
@@ -116,15 +117,26 @@ def run_episode(
     from ..world.field import Field
 
     field_ = Field(length=float(snap.field_length), width=float(snap.field_width))
-    nav = Navigator(
-        field=field_,
-        robot_radius=float(snap.robot_radius),
-        limits=limits,
-        config=config,
-        rng=rng,
-        planner="kinoplan" if planner is None else planner,
-        keep_tree=keep_tree,
-    )
+    if planner == "orca":
+        from .orca import OrcaController
+
+        nav = OrcaController(
+            field_,
+            float(snap.robot_radius),
+            limits,
+            goal_tolerance=config.goal_tolerance,
+            goal_speed_tolerance=config.goal_speed_tolerance,
+        )
+    else:
+        nav = Navigator(
+            field=field_,
+            robot_radius=float(snap.robot_radius),
+            limits=limits,
+            config=config,
+            rng=rng,
+            planner="kinoplan" if planner is None else planner,
+            keep_tree=keep_tree,
+        )
     runner = _Runner(sim, nav, config, goal_pose, substeps, progress, log)
     try:
         return runner.run()
@@ -203,8 +215,7 @@ class _Runner:
         # Give the worker its start-up (it loads compiled kernels) before the clock runs,
         # as a robot would be switched on before kick-off; bounded, never required.
         end = time.monotonic() + 30.0
-        worker = self.nav._worker
-        while worker is not None and not worker.ready and time.monotonic() < end:
+        while not self.nav.worker_ready and time.monotonic() < end:
             time.sleep(0.01)
         previous_switch = _set_switch_interval(0.0005)
         try:
@@ -245,17 +256,21 @@ class _Runner:
             "control_lateness_ms": _stats(lateness),
             "update_ms": _stats(self.update_ms),
             "clock": self.config.clock,
-            "planner": getattr(nav._planner, "name", type(nav._planner).__name__),
+            "planner": nav.planner_name if isinstance(nav, Navigator) else nav.name,
             "plan_statuses": statuses,
             "fallbacks": {a.value: sum(p.action is a for p in self.plans) for a in Action if a is not Action.NEW},
-            "replan_reasons": {r: sum(p.reason == r for p in self.plans) for r in sorted({p.reason for p in self.plans})},
+            "replan_reasons": {
+                r: sum(p.reason == r for p in self.plans) for r in sorted({p.reason for p in self.plans})
+            },
             "nav_statuses": dict(sorted(self.status_counts.items())),
             "worker_restarts": nav.worker_restarts,
             "left_field": bool(getattr(sim, "left_field", False)),
             "path_length": self.path_length,
             "max_speed": self.max_speed,
-            "tracking_error_m": {"median": float(np.median(err)) if err.size else None,
-                                 "p99": float(np.percentile(err, 99)) if err.size else None},
+            "tracking_error_m": {
+                "median": float(np.median(err)) if err.size else None,
+                "p99": float(np.percentile(err, 99)) if err.size else None,
+            },
             "episode_time": float(sim.t),
             "final_distance_to_goal": float(sim.distance_to_goal),
         }
@@ -283,4 +298,3 @@ def _set_switch_interval(value: float) -> float:
     old = sys.getswitchinterval()
     sys.setswitchinterval(value)
     return old
-

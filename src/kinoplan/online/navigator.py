@@ -230,6 +230,33 @@ def cruise_seeds(start: np.ndarray, goal: np.ndarray, max_speed: float, max_acce
     return np.array(rows).reshape(-1, 4)
 
 
+def corridor_seeds(
+    start: np.ndarray, goal: np.ndarray, speed: float, offsets=(-1.5, -0.75, 0.75, 1.5), fractions=(0.2, 0.4, 0.6, 0.8)
+) -> np.ndarray:
+    """States beside the straight line to the goal, moving along it at ``speed``: a
+    lattice at ``fractions`` of the way and lateral ``offsets`` [m].
+
+    A sampling heuristic (the paper's future work): in traffic the best route is nearly
+    always a swerve off the straight line at speed, which uniform samples over the whole
+    field rarely hit with a small tree. Offered as seeds, each gets its best free parent
+    like any sample, and the planner keeps only those that pay.
+    """
+    d_vec = goal[:2] - start[:2]
+    d = float(np.hypot(*d_vec))
+    if d < 1.0 or not math.isfinite(speed):
+        return np.zeros((0, 4))
+    u = d_vec / d
+    n = np.array([-u[1], u[0]])
+    rows = []
+    for f in fractions:
+        # Slower near the ends, where the robot accelerates and brakes.
+        v = min(speed, math.sqrt(max(2.0 * 2.5 * min(f, 1.0 - f) * d, 0.0)))
+        for off in offsets:
+            p = start[:2] + f * d_vec + off * n
+            rows.append([p[0], p[1], v * u[0], v * u[1]])
+    return np.array(rows)
+
+
 class Navigator:
     """Observations in, body-frame commands out: the online planner-and-tracker as one object.
 
@@ -390,6 +417,15 @@ class Navigator:
     @property
     def goal(self) -> np.ndarray | None:
         return None if self._goal is None else self._goal.copy()
+
+    @property
+    def planner_name(self) -> str:
+        return getattr(self._planner, "name", type(self._planner).__name__)
+
+    @property
+    def worker_ready(self) -> bool:
+        """Whether the wall-clock worker can take a request now (always True on the sim clock)."""
+        return self._worker is None or self._worker.ready
 
     @property
     def worker_restarts(self) -> int:
@@ -618,6 +654,9 @@ class Navigator:
         goal_state = np.array([self._goal[0], self._goal[1], 0.0, 0.0])
         vmax, amax = self._planner_limits()
         seeds = cruise_seeds(start, goal_state, vmax, amax) if cfg.cruise_seeds else None
+        if cfg.corridor_seeds and math.isfinite(vmax):
+            corridor = corridor_seeds(start, goal_state, vmax)
+            seeds = corridor if seeds is None else np.concatenate([seeds, corridor])
         previous = None
         if self._reference is not None and self._reference.translation.duration > 0.0:
             previous = self._reference.translation.shifted(-t)

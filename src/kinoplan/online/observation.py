@@ -39,7 +39,7 @@ class ObstacleTracker:
     ----------
     accel_noise : float
         Standard deviation of the unmodelled acceleration [m/s²] (robots brake and turn
-        at up to ~2-3 m/s²).
+        at up to ~2-3 m/s², but rarely; 1 m/s² trades a 0.1 m/s noise for ~0.3 s of lag).
     position_noise : float
         Standard deviation of a position measurement [m].
     forget_after : float
@@ -62,7 +62,7 @@ class ObstacleTracker:
     def __init__(
         self,
         *,
-        accel_noise: float = 3.0,
+        accel_noise: float = 1.0,
         position_noise: float = 0.01,
         forget_after: float = 0.5,
         pursuit_time: float = 0.4,

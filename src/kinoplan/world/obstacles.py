@@ -263,12 +263,25 @@ class TrajectoryObstacle:
 
 def validate_obstacle(ob, name: str) -> ObstacleModel:
     """Refuse anything that is not an obstacle model (used by :class:`~kinoplan.World`)."""
+    if type(ob) in _BUILT_IN:  # checked at construction; skips the Protocol's slow isinstance
+        return ob
     if not isinstance(ob, ObstacleModel):
         raise InvalidInputError(
             f"{name}: expected an obstacle model (MovingCircle, TrajectoryObstacle or an ObstacleModel), "
             f"got {describe(ob)}"
         )
     return ob
+
+
+#: Obstacle models whose pieces are right by construction (validated in __post_init__).
+_BUILT_IN = (MovingCircle, TrajectoryObstacle)
+
+
+def trusted_pieces(ob, name: str) -> MotionPieces:
+    """``ob.motion_pieces()``, checked unless ``ob`` is a built-in model (whose pieces are
+    right by construction; the check costs more than building them)."""
+    pieces = ob.motion_pieces()
+    return pieces if type(ob) in _BUILT_IN else pieces_array_check(pieces, name)
 
 
 def pieces_array_check(pieces: MotionPieces, name: str) -> MotionPieces:

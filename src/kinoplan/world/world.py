@@ -17,7 +17,7 @@ from ..trajectory import Trajectory
 from .clearance import clearance_batch
 from .collision import PackedWorld, edges_first_contact, first_contact_batch
 from .field import Field
-from .obstacles import ObstacleModel, pieces_array_check, validate_obstacle
+from .obstacles import ObstacleModel, trusted_pieces, validate_obstacle
 
 __all__ = ["Clearance", "World"]
 
@@ -95,10 +95,7 @@ class World:
         object.__setattr__(self, "_packed", self._pack())
 
     def _pack(self) -> PackedWorld:
-        parts = [
-            pieces_array_check(ob.motion_pieces(), f"obstacles[{k}].motion_pieces()")
-            for k, ob in enumerate(self.obstacles)
-        ]
+        parts = [trusted_pieces(ob, f"obstacles[{k}].motion_pieces()") for k, ob in enumerate(self.obstacles)]
         bounds = np.array(self.field.bounds if self.field is not None else (-math.inf, math.inf, -math.inf, math.inf))
         if not parts:
             empty = np.empty(0)
