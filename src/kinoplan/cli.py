@@ -42,6 +42,9 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument("--out", type=Path, default=Path("out/demo"))
     d.add_argument("--seed", type=int, default=1)
     d.add_argument("--no-animation", action="store_true", help="skip the GIF (faster)")
+    d.add_argument(
+        "--preset", choices=["product", "paper"], default="product", help="runtime settings (default: product)"
+    )
 
     s = sub.add_parser("simulate", help="one episode; DIR/metrics.json")
     s.add_argument("--seed", type=int, default=0)
@@ -61,12 +64,22 @@ def _parser() -> argparse.ArgumentParser:
 
     b = sub.add_parser("bench", help="benchmark suites, with progress bars")
     b.add_argument(
-        "suite", nargs="?", default="all", choices=["all", "steering", "world", "planner", "control", "online"]
+        "suite",
+        nargs="?",
+        default="all",
+        choices=["all", "steering", "world", "planner", "control", "online", "orca-world", "soak"],
+        help="orca-world and soak are not part of 'all' (they take minutes to an hour)",
     )
     b.add_argument("--out", type=Path, default=Path("out/bench"))
     b.add_argument("--quick", action="store_true")
     b.add_argument("--episodes", type=_positive_int, default=20)
     b.add_argument("--seed", type=int, default=0)
+    b.add_argument(
+        "--planners",
+        default=None,
+        help="bench online: comma-separated rows (default all: kinoplan,paper,kinoplan-cv,sampling,"
+        "static-replan,direct,orca)",
+    )
     return p
 
 
@@ -83,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "demo":
             from .experiments.demo import run as run_demo
 
-            run_demo(args.out, seed=args.seed, animation=not args.no_animation)
+            run_demo(args.out, seed=args.seed, animation=not args.no_animation, preset=args.preset)
         elif args.command == "simulate":
             from .experiments.episode import run_cli
 
@@ -101,7 +114,8 @@ def main(argv: list[str] | None = None) -> int:
         elif args.command == "bench":
             from .experiments.bench import run as run_bench
 
-            run_bench(args.suite, args.out, quick=args.quick, episodes=args.episodes, seed=args.seed)
+            planners = None if args.planners is None else [p.strip() for p in args.planners.split(",") if p.strip()]
+            run_bench(args.suite, args.out, quick=args.quick, episodes=args.episodes, seed=args.seed, planners=planners)
     except InvalidInputError as exc:
         print(f"kinoplan {args.command}: {exc}", file=sys.stderr)
         return 2

@@ -39,7 +39,9 @@ def bench_steering(out: Path, *, pairs: int = 100_000, repeats: int = 7) -> dict
     return res
 
 
-def run(suite: str, out_dir: str | Path, *, quick: bool = False, episodes: int = 20, seed: int = 0) -> dict:
+def run(
+    suite: str, out_dir: str | Path, *, quick: bool = False, episodes: int = 20, seed: int = 0, planners=None
+) -> dict:
     out = Path(out_dir)
     results = {}
     if suite in ("all", "steering"):
@@ -59,5 +61,23 @@ def run(suite: str, out_dir: str | Path, *, quick: bool = False, episodes: int =
     if suite in ("all", "online"):
         from . import bench_online
 
-        results["online"] = bench_online.run(out, episodes=min(episodes, 4) if quick else episodes, seed=seed)
+        kwargs = {} if planners is None else {"planners": tuple(planners)}
+        if planners is None and not _orca_available():
+            kwargs["planners"] = tuple(p for p in bench_online.PLANNER_NAMES if p != "orca")
+            print("bench online: the orca row needs the optional pyrvo (pip install 'kinoplan[orca]'); skipped")
+        results["online"] = bench_online.run(out, episodes=min(episodes, 4) if quick else episodes, seed=seed, **kwargs)
+    if suite == "orca-world":
+        from . import bench_orca_world
+
+        results["orca-world"] = bench_orca_world.run(out, episodes=min(episodes, 4) if quick else episodes, seed=seed)
+    if suite == "soak":
+        from . import bench_soak
+
+        results["soak"] = bench_soak.run(out, minutes=2.0 if quick else 60.0)
     return results
+
+
+def _orca_available() -> bool:
+    from ..online.orca import orca_available
+
+    return orca_available()

@@ -188,6 +188,9 @@ def run(
     plots: bool = True,
 ) -> list[dict]:
     """Run ``episodes`` seeded episodes per planner; write and return the summary rows."""
+    planners = tuple(planners)
+    for label in planners:  # refuse unknown rows before any work
+        variant_config(label)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     jobs = [(p, seed + i) for i in range(episodes) for p in planners]

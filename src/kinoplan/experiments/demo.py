@@ -1,8 +1,10 @@
 """``kinoplan demo``: the paper's dynamic experiment, with figures and an animation.
 
 The controlled robot crosses the field from one corner to the other among 8 moving
-robots, replanning at 3 Hz and tracking at 60 Hz (paper Table "Experiment Settings"),
-on the deterministic simulated clock. Writes into DIR:
+robots, tracking at 60 Hz, on the deterministic simulated clock: with the product
+settings (limits by construction, 10 Hz and event replanning) or, with
+``--preset paper``, the paper's (3 Hz, 75 nodes, r = 0.5; its Table "Experiment
+Settings"). Writes into DIR:
 
 * ``metrics.json``, ``episode.npz`` — the episode's numbers;
 * ``tracking.png`` — planned against realised pose and velocity (paper Fig. "Planned and
@@ -29,19 +31,26 @@ def run(
     animation: bool = True,
     max_time: float | None = None,
     clock: str = "sim",
+    preset: str = "product",
 ) -> dict:
     from .. import viz
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    sections = {}
-    if max_time is not None:
-        from dataclasses import replace
+    from dataclasses import replace
 
-        from ..online.config import OnlineConfig
+    from ..online.config import OnlineConfig
 
-        sections["online"] = replace(OnlineConfig(), max_time=max_time)
-    print(f"kinoplan demo: corner-to-corner crossing among 8 moving robots (seed {seed}, {clock} clock)")
+    if preset not in ("product", "paper"):
+        from ..errors import InvalidInputError
+
+        raise InvalidInputError(f"preset: expected 'product' or 'paper', got {preset!r}")
+    online = OnlineConfig.paper() if preset == "paper" else OnlineConfig()
+    sections = {"online": online if max_time is None else replace(online, max_time=max_time)}
+    print(
+        f"kinoplan demo: corner-to-corner crossing among 8 moving robots "
+        f"(seed {seed}, {clock} clock, {preset} settings)"
+    )
     bar = _Progress(40.0 if max_time is None else max_time, "episode")
     tick = time.perf_counter()
     try:

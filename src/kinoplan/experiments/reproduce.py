@@ -189,7 +189,9 @@ def run(out_dir: str | Path, *, quick: bool = False, episodes: int | None = None
 
     from .demo import run as run_demo
 
-    results["online"] = run_demo(out / "online", seed=1, animation=not quick, max_time=6.0 if quick else None)
+    results["online"] = run_demo(
+        out / "online", seed=1, animation=not quick, max_time=6.0 if quick else None, preset="paper"
+    )
     step("dynamic experiment -> online/")
 
     from . import bench_online

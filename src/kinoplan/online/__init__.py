@@ -6,7 +6,7 @@ Observations in, body-frame commands out: the paper's concurrent planning and tr
 
 from .config import OnlineConfig
 from .loop import EpisodeResult, run_episode
-from .navigator import Command, NavStatus, Navigator, PlanRecord
+from .navigator import Command, Navigator, NavStatus, PlanRecord
 from .observation import ObstacleTracker
 from .planners import PLANNERS, make_planner
 from .protocol import Planner, PlanReply, PlanRequest
