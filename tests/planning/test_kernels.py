@@ -58,12 +58,12 @@ def test_nearest_is_exact_knn(backward):
     r = 0.5
     sqrt_r, a = math.sqrt(r), 3.0 / (32.0 * math.sqrt(r))
     xs = _states(rng, 400)
-    xt = np.ascontiguousarray(xs.T)
-    guess = np.zeros(3)
-    counters = np.zeros(K.N_COUNTERS, dtype=np.int64)
-    lb_to, lb_from = np.empty(400), np.empty(400)
-    keys, idx, taus = np.empty(64), np.empty(64, dtype=np.int64), np.empty(64)
-    order, bucket = np.empty(400, dtype=np.int64), np.empty(K.N_BUCKETS + 2, dtype=np.int64)
+    tree = K.new_tree(401)
+    tree.xs[:400] = xs
+    tree.xt[:, :400] = xs.T
+    scratch = K.new_scratch(401)
+    guess, counters = tree.guess, tree.counters
+    lb_to, lb_from = scratch.lb, scratch.lb2
     for _ in range(60):
         x = _states(rng, 1)[0]
         k = int(rng.integers(1, 30))
@@ -71,13 +71,14 @@ def test_nearest_is_exact_knn(backward):
             guess[:] = rng.choice([1e-3, 1.0, 100.0])  # a bad guess only costs time
         first = int(rng.integers(0, 3))
         n = int(rng.integers(first + 1, 400))
-        K.lower_bounds(xt, n, x, sqrt_r, a, lb_to, lb_from)
+        K.lower_bounds(tree.xt, n, x, sqrt_r, a, lb_to, lb_from)
         if backward:
-            count = K.nearest(xs, first, n, x, True, r, k, keys, idx, taus, lb_to, guess, 0, counters, order, bucket)
+            count = K.nearest(tree, scratch, first, n, x, True, r, k, lb_to, 0)
             tau, cost = solve_tau(xs[first:n], x[None], r)
         else:
-            count = K.nearest(xs, first, n, x, False, r, k, keys, idx, taus, lb_from, guess, 1, counters, order, bucket)
+            count = K.nearest(tree, scratch, first, n, x, False, r, k, lb_from, 1)
             tau, cost = solve_tau(x[None], xs[first:n], r)
+        keys, idx = scratch.keys, scratch.idx
         cost = np.where(tau >= K.MIN_EDGE_DURATION, cost, np.inf)
         want = np.sort(cost)[: min(k, n - first)]
         assert count == min(k, int(np.isfinite(cost).sum()))

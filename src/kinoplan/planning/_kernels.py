@@ -5,6 +5,12 @@ compiles (``kinoplan._jit.njit``); with JIT disabled the very same code runs as 
 Python. The Python driver (:mod:`kinoplan.planning.rrt_star`) owns the arrays, draws the
 random samples and checks termination between calls of :func:`grow`.
 
+Kernel data travels as records (NamedTuples of arrays, one argument each): the tree
+(:class:`Tree`), the per-query scratch (:class:`Scratch`) and the world
+(:class:`~kinoplan.world.collision.PackedWorld` of read-only arrays), so adding a field
+is a one-place edit. Numba passes a record as a struct of array views and caches the
+compiled code on disk like any other argument types.
+
 Tree layout (``cap`` slots; the goal lives in the last slot, ``cap - 1``)
 -------------------------------------------------------------------------
 ``xs``     float64 (cap, 4)    node states ``[x, y, vx, vy]``
@@ -15,6 +21,7 @@ Tree layout (``cap`` slots; the goal lives in the last slot, ``cap - 1``)
 ``ni``     int64 (3, cap)      rows ``PARENT``, ``CHILD`` (first child), ``SIBLING``
                                (next sibling); ``-1`` for none
 ``ec``     float64 (cap, 2, 4) cubic coefficients of the edge from the parent (local time)
+``counters`` int64 (N_COUNTERS,), ``guess`` float64 (3,): see below
 
 Invariants kept by every operation: ``T[i] = T[parent] + TAU[i]``, ``C[i] = C[parent] +
 EC[i]`` (computed, never accumulated), and every edge is collision-free when driven at
@@ -50,6 +57,7 @@ into buckets scaled by the previous query's ``k``-th cost, so they stop soon aft
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -95,6 +103,11 @@ N_FP = 4
 CHUNK_DONE = 0
 TREE_FULL = 1
 NEED_SAMPLES = 2
+NEED_SPACE = 3
+
+#: Cap on ``k``, the neighbours per query: the sizes of the candidate lists in
+#: :class:`Scratch` (at ``neighbor_factor = 4`` it binds only past 9 million nodes).
+MAX_NEIGHBORS = 64
 
 #: Edges shorter than this [s] join (numerically) equal states; they are refused so that
 #: every edge has positive cost and rewiring can never close a cycle.
@@ -113,6 +126,92 @@ TINY = 1e-300
 #: Relative slack on the lower bound before it prunes an exact solve, so that rounding in
 #: the bound never changes which neighbours are found.
 LB_SLACK = 1.0 - 1e-9
+
+
+class Tree(NamedTuple):
+    """The tree's arrays (layout in the module docstring); ``cap`` slots, goal last."""
+
+    xs: np.ndarray
+    xt: np.ndarray
+    nf: np.ndarray
+    ni: np.ndarray
+    ec: np.ndarray
+    counters: np.ndarray
+    guess: np.ndarray  # previous k-th neighbour costs per query kind (see nearest)
+
+
+class Scratch(NamedTuple):
+    """Work arrays of one iteration: the top-``k`` candidate lists, an edge buffer, and
+    per-node arrays (``cap`` long) for the bound pass, the bucket sort and re-timing."""
+
+    keys: np.ndarray  # float64 (MAX_NEIGHBORS,) edge costs, ascending
+    idx: np.ndarray  # int64 (MAX_NEIGHBORS,) node slots
+    taus: np.ndarray  # float64 (MAX_NEIGHBORS,) edge durations
+    cbuf: np.ndarray  # float64 (2, 4) one edge's cubic
+    tnew: np.ndarray  # float64 (cap,) shifted arrival times (subtree_free_when_shifted)
+    lb: np.ndarray  # float64 (cap,) bounds on c*(node, x)
+    lb2: np.ndarray  # float64 (cap,) bounds on c*(x, node)
+    order: np.ndarray  # int64 (cap,) bucket order
+    bucket: np.ndarray  # int64 (N_BUCKETS + 2,) bucket starts
+
+
+def new_tree(cap: int) -> Tree:
+    """An empty tree of ``cap`` slots (parents, children and siblings -1)."""
+    counters = np.zeros(N_COUNTERS, dtype=np.int64)
+    counters[FIRST_SOLUTION] = -1
+    return Tree(
+        xs=np.zeros((cap, 4)),
+        xt=np.zeros((4, cap)),
+        nf=np.zeros((4, cap)),
+        ni=np.full((3, cap), -1, dtype=np.int64),
+        ec=np.zeros((cap, 2, 4)),
+        counters=counters,
+        guess=np.zeros(3),
+    )
+
+
+def new_scratch(cap: int) -> Scratch:
+    return Scratch(
+        keys=np.empty(MAX_NEIGHBORS),
+        idx=np.empty(MAX_NEIGHBORS, dtype=np.int64),
+        taus=np.empty(MAX_NEIGHBORS),
+        cbuf=np.empty((2, 4)),
+        tnew=np.empty(cap),
+        lb=np.empty(cap),
+        lb2=np.empty(cap),
+        order=np.empty(cap, dtype=np.int64),
+        bucket=np.empty(N_BUCKETS + 2, dtype=np.int64),
+    )
+
+
+def grown_tree(tree: Tree, cap: int) -> Tree:
+    """A copy of ``tree`` with ``cap`` slots (more than before): nodes keep their slots,
+    the goal moves to the new last slot and its parent's child list follows it."""
+    old_goal = tree.xs.shape[0] - 1
+    new_goal = cap - 1
+    n = int(tree.counters[N_NODES])
+    out = new_tree(cap)
+    out.counters[:] = tree.counters
+    out.guess[:] = tree.guess
+    out.xs[:n] = tree.xs[:n]
+    out.xt[:, :n] = tree.xt[:, :n]
+    out.nf[:, :n] = tree.nf[:, :n]
+    out.ni[:, :n] = tree.ni[:, :n]
+    out.ec[:n] = tree.ec[:n]
+    out.xs[new_goal] = tree.xs[old_goal]
+    out.nf[:, new_goal] = tree.nf[:, old_goal]
+    out.ni[:, new_goal] = tree.ni[:, old_goal]
+    out.ec[new_goal] = tree.ec[old_goal]
+    parent = int(tree.ni[PARENT, old_goal])
+    if parent >= 0:  # the goal is a leaf: only the link to it from its parent's list moves
+        if out.ni[CHILD, parent] == old_goal:
+            out.ni[CHILD, parent] = new_goal
+        else:
+            m = int(out.ni[CHILD, parent])
+            while out.ni[SIBLING, m] != old_goal:
+                m = int(out.ni[SIBLING, m])
+            out.ni[SIBLING, m] = new_goal
+    return out
 
 
 @njit
@@ -236,7 +335,7 @@ def lower_bounds(xt, n, x, sqrt_r, a_coef, lb_to, lb_from):
 
 
 @njit
-def nearest(xs, first, n, x, backward, r, k, keys, idx, taus, lb, guess, g, counters, order, bucket):
+def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
     """The ``k`` nodes ``q`` in slots ``first..n-1`` with the smallest ``c*(q, x)``
     (``backward``: candidate parents of ``x``) or ``c*(x, q)`` (candidate children):
     exact k-nearest in the cost metric, given the lower bounds ``lb`` of those costs.
@@ -246,9 +345,12 @@ def nearest(xs, first, n, x, backward, r, k, keys, idx, taus, lb, guess, g, coun
     the last bucket takes the rest), and visited bucket by bucket, so nearly in rising
     order of the bound. The exact solve runs only where the bound is below the current
     ``k``-th best, and the walk stops at the first bucket that starts above it. Fills
-    ``keys`` (edge costs, ascending), ``idx``, ``taus`` and returns the count.
-    ``order`` (cap,) and ``bucket`` (N_BUCKETS + 2,) are int64 scratch.
+    ``scratch.keys`` (edge costs, ascending), ``idx``, ``taus`` and returns the count.
     """
+    keys = scratch.keys
+    order = scratch.order
+    bucket = scratch.bucket
+    guess = tree.guess
     count = 0
     m = n - first
     width = guess[g] / BUCKETS_PER_GUESS
@@ -257,7 +359,7 @@ def nearest(xs, first, n, x, backward, r, k, keys, idx, taus, lb, guess, g, coun
         for i in range(first, n):
             if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
                 continue
-            count = _solve_into(xs, i, x, backward, r, k, keys, idx, taus, count, counters)
+            count = _solve_into(tree, scratch, i, x, backward, r, k, count)
     else:
         inv = 1.0 / width
         for b in range(N_BUCKETS + 2):
@@ -282,7 +384,7 @@ def nearest(xs, first, n, x, backward, r, k, keys, idx, taus, lb, guess, g, coun
                 i = order[j]
                 if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
                     continue
-                count = _solve_into(xs, i, x, backward, r, k, keys, idx, taus, count, counters)
+                count = _solve_into(tree, scratch, i, x, backward, r, k, count)
             start = bucket[b]
     if count == k:
         guess[g] = keys[k - 1]
@@ -290,16 +392,16 @@ def nearest(xs, first, n, x, backward, r, k, keys, idx, taus, lb, guess, g, coun
 
 
 @njit
-def _solve_into(xs, i, x, backward, r, k, keys, idx, taus, count, counters):
+def _solve_into(tree, scratch, i, x, backward, r, k, count):
     """Exact ``c*`` between node ``i`` and ``x`` into the top-``k`` lists."""
     if backward:
-        tau, c = solve_pair(xs[i], x, r)
+        tau, c = solve_pair(tree.xs[i], x, r)
     else:
-        tau, c = solve_pair(x, xs[i], r)
-    counters[SOLVES] += 1
+        tau, c = solve_pair(x, tree.xs[i], r)
+    tree.counters[SOLVES] += 1
     if tau < MIN_EDGE_DURATION:
         return count
-    return _insert_sorted(keys, idx, taus, count, k, c, i, tau)
+    return _insert_sorted(scratch.keys, scratch.idx, scratch.taus, count, k, c, i, tau)
 
 
 @njit
@@ -323,60 +425,44 @@ def fit_edge(x0, x1, tau, cost, fp, cbuf, counters):
 
 
 @njit
-def edge_is_free(
-    c,
-    t_start,
-    tau,
-    counters,
-    piece_lo,
-    piece_hi,
-    piece_origin,
-    piece_coeffs,
-    piece_radius,
-    piece_growth,
-    piece_owner,
-    field,
-):
-    """The exact first-contact check of one edge at its real times (limits hold by
-    construction: every edge comes from :func:`fit_edge`)."""
+def edge_is_free(c, t_start, tau, counters, world):
+    """The exact first-contact check of one edge at its real times against ``world`` (a
+    :class:`~kinoplan.world.collision.PackedWorld`); the limits hold by construction,
+    every edge comes from :func:`fit_edge`."""
     counters[CHECKS] += 1
     hit = edge_first_contact(
-        c, t_start, tau, piece_lo, piece_hi, piece_origin, piece_coeffs, piece_radius, piece_growth, piece_owner, field
+        c,
+        t_start,
+        tau,
+        world.piece_lo,
+        world.piece_hi,
+        world.piece_origin,
+        world.piece_coeffs,
+        world.piece_radius,
+        world.piece_growth,
+        world.piece_owner,
+        world.field,
     )
     return hit == math.inf
 
 
 @njit
-def choose_parent(
-    xs,
-    nf,
-    x,
-    count,
-    keys,
-    idx,
-    taus,
-    bound,
-    fp,
-    counters,
-    cbuf,
-    piece_lo,
-    piece_hi,
-    piece_origin,
-    piece_coeffs,
-    piece_radius,
-    piece_growth,
-    piece_owner,
-    field,
-):
+def choose_parent(tree, scratch, x, count, bound, fp, world):
     """Lazy choose-parent (Algorithm 1, lines 5-8): sort candidates by cost-to-come plus
     edge cost, check the cheapest first and stop at the first free one.
 
-    With hard limits a candidate's edge is fitted when it comes up
-    (:func:`fit_edge`); if that raises its cost, it goes back into the queue at its new
-    total, so the choice stays exact among the candidates. Only candidates with total
-    below ``bound`` are tried. Returns the position in the candidate lists of the chosen
-    parent, or -1; ``taus`` and ``keys`` then hold its (fitted) edge, ``cbuf`` its cubic.
+    With hard limits a candidate's edge is fitted when it comes up (:func:`fit_edge`);
+    if that raises its cost, it goes back into the queue at its new total, so the choice
+    stays exact among the candidates. Only candidates with total below ``bound`` are
+    tried. Returns the position in the candidate lists of the chosen parent, or -1;
+    ``scratch.taus`` and ``keys`` then hold its (fitted) edge, ``cbuf`` its cubic.
     """
+    xs = tree.xs
+    nf = tree.nf
+    keys = scratch.keys
+    idx = scratch.idx
+    taus = scratch.taus
+    cbuf = scratch.cbuf
     # Re-key by total cost (insertion sort over <= k entries; k is O(log n)).
     order = np.empty(count, dtype=np.int64)
     total = np.empty(count)
@@ -400,7 +486,7 @@ def choose_parent(
             hermite_into(xs[q], x, taus[j], cbuf)
         else:
             fitted[j] = True
-            tau, c = fit_edge(xs[q], x, taus[j], keys[j], fp, cbuf, counters)
+            tau, c = fit_edge(xs[q], x, taus[j], keys[j], fp, cbuf, tree.counters)
             if tau != taus[j]:
                 # Dearer now: re-queue at the new total (entries after m stay sorted).
                 taus[j] = tau
@@ -414,20 +500,7 @@ def choose_parent(
                 total[p] = t_new
                 order[p] = j
                 continue
-        if edge_is_free(
-            cbuf,
-            nf[T, q],
-            taus[j],
-            counters,
-            piece_lo,
-            piece_hi,
-            piece_origin,
-            piece_coeffs,
-            piece_radius,
-            piece_growth,
-            piece_owner,
-            field,
-        ):
+        if edge_is_free(cbuf, nf[T, q], taus[j], tree.counters, world):
             return j
         m += 1
     return -1
@@ -474,16 +547,18 @@ def subtree_next(ni, m, top):
 
 
 @njit
-def set_parent(xs, nf, ni, ec, node, parent, tau, cost, cbuf):
+def set_parent(tree, node, parent, tau, cost, cbuf):
     """Make ``parent`` the parent of ``node`` through the edge ``cbuf`` and recompute the
     arrival times and costs of ``node``'s whole subtree from their parents (pre-order)."""
+    nf = tree.nf
+    ni = tree.ni
     _detach(ni, node)
     _attach(ni, node, parent)
     nf[TAU, node] = tau
     nf[EC, node] = cost
     for ax in range(2):
         for p in range(4):
-            ec[node, ax, p] = cbuf[ax, p]
+            tree.ec[node, ax, p] = cbuf[ax, p]
     m = node
     while m >= 0:
         par = ni[PARENT, m]
@@ -493,48 +568,20 @@ def set_parent(xs, nf, ni, ec, node, parent, tau, cost, cbuf):
 
 
 @njit
-def subtree_free_when_shifted(
-    nf,
-    ni,
-    ec,
-    node,
-    t_node,
-    tnew,
-    counters,
-    piece_lo,
-    piece_hi,
-    piece_origin,
-    piece_coeffs,
-    piece_radius,
-    piece_growth,
-    piece_owner,
-    field,
-):
+def subtree_free_when_shifted(tree, node, t_node, tnew, world):
     """Whether every edge below ``node`` is free when ``node`` arrives at ``t_node``.
 
     The edges keep their shape (states and durations do not change), only their times
     shift; each is re-checked at its new start time, computed parent-first in ``tnew``
     exactly as :func:`set_parent` will recompute it.
     """
+    ni = tree.ni
+    nf = tree.nf
     tnew[node] = t_node
     m = subtree_next(ni, node, node)
     while m >= 0:
         t0 = tnew[ni[PARENT, m]]
-        counters[CHECKS] += 1
-        hit = edge_first_contact(
-            ec[m],
-            t0,
-            nf[TAU, m],
-            piece_lo,
-            piece_hi,
-            piece_origin,
-            piece_coeffs,
-            piece_radius,
-            piece_growth,
-            piece_owner,
-            field,
-        )
-        if hit < math.inf:
+        if not edge_is_free(tree.ec[m], t0, nf[TAU, m], tree.counters, world):
             return False
         tnew[m] = t0 + nf[TAU, m]
         m = subtree_next(ni, m, node)
@@ -542,103 +589,27 @@ def subtree_free_when_shifted(
 
 
 @njit
-def connect_goal(
-    xs,
-    xt,
-    nf,
-    ni,
-    ec,
-    goal_slot,
-    fp,
-    counters,
-    k,
-    keys,
-    idx,
-    taus,
-    cbuf,
-    lb,
-    lb2,
-    guess,
-    order,
-    bucket,
-    piece_lo,
-    piece_hi,
-    piece_origin,
-    piece_coeffs,
-    piece_radius,
-    piece_growth,
-    piece_owner,
-    field,
-):
+def connect_goal(tree, scratch, goal_slot, fp, k, world):
     """A goal sample ("direct sampling"): give the goal the cheapest free parent among its
     ``k`` nearest nodes if that beats its current cost. Adds no node."""
     r = fp[FP_R]
     sqrt_r = math.sqrt(r)
     a_coef = 3.0 / (32.0 * sqrt_r)
-    n = counters[N_NODES]
-    goal = xs[goal_slot]
-    lower_bounds(xt, n, goal, sqrt_r, a_coef, lb, lb2)
-    count = nearest(xs, 0, n, goal, True, r, k, keys, idx, taus, lb, guess, 2, counters, order, bucket)
-    j = choose_parent(
-        xs,
-        nf,
-        goal,
-        count,
-        keys,
-        idx,
-        taus,
-        nf[C, goal_slot],
-        fp,
-        counters,
-        cbuf,
-        piece_lo,
-        piece_hi,
-        piece_origin,
-        piece_coeffs,
-        piece_radius,
-        piece_growth,
-        piece_owner,
-        field,
-    )
+    n = tree.counters[N_NODES]
+    goal = tree.xs[goal_slot]
+    lower_bounds(tree.xt, n, goal, sqrt_r, a_coef, scratch.lb, scratch.lb2)
+    count = nearest(tree, scratch, 0, n, goal, True, r, k, scratch.lb, 2)
+    j = choose_parent(tree, scratch, goal, count, tree.nf[C, goal_slot], fp, world)
     if j >= 0:
-        if ni[PARENT, goal_slot] >= 0:
-            counters[REWIRES] += 1
-        set_parent(xs, nf, ni, ec, goal_slot, idx[j], taus[j], keys[j], cbuf)
+        if tree.ni[PARENT, goal_slot] >= 0:
+            tree.counters[REWIRES] += 1
+        set_parent(tree, goal_slot, scratch.idx[j], scratch.taus[j], scratch.keys[j], scratch.cbuf)
         return True
     return False
 
 
 @njit
-def insert_state(
-    xs,
-    xt,
-    nf,
-    ni,
-    ec,
-    x,
-    goal_slot,
-    fp,
-    counters,
-    k,
-    keys,
-    idx,
-    taus,
-    cbuf,
-    tnew,
-    lb,
-    lb2,
-    guess,
-    order,
-    bucket,
-    piece_lo,
-    piece_hi,
-    piece_origin,
-    piece_coeffs,
-    piece_radius,
-    piece_growth,
-    piece_owner,
-    field,
-):
+def insert_state(tree, scratch, x, goal_slot, fp, k, world):
     """One iteration of Algorithm 1 for the state ``x``: choose a parent lazily, add the
     node, rewire its neighbours and the goal through it (lines 5-16).
 
@@ -646,49 +617,37 @@ def insert_state(
     re-checked at the shifted times first and the rewire is refused if any edge would
     then collide (counted in ``REWIRE_REJECTED``). Returns whether a node was added.
     """
+    xs = tree.xs
+    nf = tree.nf
+    ni = tree.ni
+    counters = tree.counters
+    keys = scratch.keys
+    idx = scratch.idx
+    taus = scratch.taus
+    cbuf = scratch.cbuf
     r = fp[FP_R]
     sqrt_r = math.sqrt(r)
     a_coef = 3.0 / (32.0 * sqrt_r)
     n = counters[N_NODES]
-    lower_bounds(xt, n, x, sqrt_r, a_coef, lb, lb2)
-    count = nearest(xs, 0, n, x, True, r, k, keys, idx, taus, lb, guess, 0, counters, order, bucket)
-    j = choose_parent(
-        xs,
-        nf,
-        x,
-        count,
-        keys,
-        idx,
-        taus,
-        math.inf,
-        fp,
-        counters,
-        cbuf,
-        piece_lo,
-        piece_hi,
-        piece_origin,
-        piece_coeffs,
-        piece_radius,
-        piece_growth,
-        piece_owner,
-        field,
-    )
+    lower_bounds(tree.xt, n, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
+    count = nearest(tree, scratch, 0, n, x, True, r, k, scratch.lb, 0)
+    j = choose_parent(tree, scratch, x, count, math.inf, fp, world)
     if j < 0:
         counters[REJECTED] += 1
         return False
     new = n
     for d in range(4):
         xs[new, d] = x[d]
-        xt[d, new] = x[d]
+        tree.xt[d, new] = x[d]
     ni[PARENT, new] = -1
     ni[CHILD, new] = -1
     ni[SIBLING, new] = -1
-    set_parent(xs, nf, ni, ec, new, idx[j], taus[j], keys[j], cbuf)
+    set_parent(tree, new, idx[j], taus[j], keys[j], cbuf)
     counters[N_NODES] = n + 1
     xn = xs[new]
 
     # Rewire (lines 9-14): neighbours q for which going through `new` is cheaper.
-    count = nearest(xs, 1, n, xn, False, r, k, keys, idx, taus, lb2, guess, 1, counters, order, bucket)
+    count = nearest(tree, scratch, 1, n, xn, False, r, k, scratch.lb2, 1)
     for j in range(count):
         q = idx[j]
         if not nf[C, new] + keys[j] < nf[C, q]:
@@ -696,41 +655,12 @@ def insert_state(
         tau, c = fit_edge(xn, xs[q], taus[j], keys[j], fp, cbuf, counters)
         if not nf[C, new] + c < nf[C, q]:
             continue
-        if not edge_is_free(
-            cbuf,
-            nf[T, new],
-            tau,
-            counters,
-            piece_lo,
-            piece_hi,
-            piece_origin,
-            piece_coeffs,
-            piece_radius,
-            piece_growth,
-            piece_owner,
-            field,
-        ):
+        if not edge_is_free(cbuf, nf[T, new], tau, counters, world):
             continue
-        if not subtree_free_when_shifted(
-            nf,
-            ni,
-            ec,
-            q,
-            nf[T, new] + tau,
-            tnew,
-            counters,
-            piece_lo,
-            piece_hi,
-            piece_origin,
-            piece_coeffs,
-            piece_radius,
-            piece_growth,
-            piece_owner,
-            field,
-        ):
+        if not subtree_free_when_shifted(tree, q, nf[T, new] + tau, scratch.tnew, world):
             counters[REWIRE_REJECTED] += 1
             continue
-        set_parent(xs, nf, ni, ec, q, new, tau, c, cbuf)
+        set_parent(tree, q, new, tau, c, cbuf)
         counters[REWIRES] += 1
 
     # The goal is always among the rewiring candidates (Algorithm 1, line 9: T ∪ {q_goal}).
@@ -738,75 +668,35 @@ def insert_state(
     counters[SOLVES] += 1
     if tau >= MIN_EDGE_DURATION and nf[C, new] + c < nf[C, goal_slot]:
         tau, c = fit_edge(xn, xs[goal_slot], tau, c, fp, cbuf, counters)
-        if nf[C, new] + c < nf[C, goal_slot] and edge_is_free(
-            cbuf,
-            nf[T, new],
-            tau,
-            counters,
-            piece_lo,
-            piece_hi,
-            piece_origin,
-            piece_coeffs,
-            piece_radius,
-            piece_growth,
-            piece_owner,
-            field,
-        ):
+        if nf[C, new] + c < nf[C, goal_slot] and edge_is_free(cbuf, nf[T, new], tau, counters, world):
             if ni[PARENT, goal_slot] >= 0:
                 counters[REWIRES] += 1
-            set_parent(xs, nf, ni, ec, goal_slot, new, tau, c, cbuf)
+            set_parent(tree, goal_slot, new, tau, c, cbuf)
     return True
 
 
 @njit
-def grow(
-    xs,
-    xt,
-    nf,
-    ni,
-    ec,
-    fp,
-    tree_size,
-    counters,
-    samples,
-    is_goal,
-    seeds,
-    max_iters,
-    guess,
-    piece_lo,
-    piece_hi,
-    piece_origin,
-    piece_coeffs,
-    piece_radius,
-    piece_growth,
-    piece_owner,
-    field,
-):
+def grow(tree, scratch, world, fp, tree_size, samples, is_goal, seeds, max_iters):
     """Run up to ``max_iters`` iterations of Algorithm 1's loop (lines 3-16).
 
     Seeds (waypoints of a previous plan) are inserted first, then the pre-drawn
     ``samples`` (M, 4), each a goal sample where ``is_goal`` is set. Returns
     ``TREE_FULL`` once the tree holds ``tree_size`` nodes, ``NEED_SAMPLES`` when the
-    samples are used up, ``CHUNK_DONE`` after ``max_iters`` iterations.
+    samples are used up, ``NEED_SPACE`` when the arrays are full (the driver grows them),
+    ``CHUNK_DONE`` after ``max_iters`` iterations.
     """
-    goal_slot = xs.shape[0] - 1
-    keys = np.empty(64)
-    idx = np.empty(64, dtype=np.int64)
-    taus = np.empty(64)
-    cbuf = np.empty((2, 4))
-    tnew = np.empty(xs.shape[0])
-    lb = np.empty(xs.shape[0])
-    lb2 = np.empty(xs.shape[0])
-    order = np.empty(xs.shape[0], dtype=np.int64)
-    bucket = np.empty(N_BUCKETS + 2, dtype=np.int64)
+    counters = tree.counters
+    goal_slot = tree.xs.shape[0] - 1
     k_factor = fp[FP_K_FACTOR]
     done = 0
     while done < max_iters:
         n = counters[N_NODES]
         if n >= tree_size:
             return TREE_FULL
+        if n >= goal_slot:
+            return NEED_SPACE
         k = math.ceil(k_factor * math.log(n + 1.0))
-        k = max(1, min(k, 64))
+        k = max(1, min(k, MAX_NEIGHBORS))
         # One call site per step keeps the compiled code (and the compile time) small.
         goal_sample = False
         if counters[SEED_POS] < seeds.shape[0]:
@@ -821,67 +711,11 @@ def grow(
             goal_sample = is_goal[pos]
         if goal_sample:
             counters[GOAL_SAMPLES] += 1
-            connect_goal(
-                xs,
-                xt,
-                nf,
-                ni,
-                ec,
-                goal_slot,
-                fp,
-                counters,
-                k,
-                keys,
-                idx,
-                taus,
-                cbuf,
-                lb,
-                lb2,
-                guess,
-                order,
-                bucket,
-                piece_lo,
-                piece_hi,
-                piece_origin,
-                piece_coeffs,
-                piece_radius,
-                piece_growth,
-                piece_owner,
-                field,
-            )
+            connect_goal(tree, scratch, goal_slot, fp, k, world)
         else:
-            insert_state(
-                xs,
-                xt,
-                nf,
-                ni,
-                ec,
-                x,
-                goal_slot,
-                fp,
-                counters,
-                k,
-                keys,
-                idx,
-                taus,
-                cbuf,
-                tnew,
-                lb,
-                lb2,
-                guess,
-                order,
-                bucket,
-                piece_lo,
-                piece_hi,
-                piece_origin,
-                piece_coeffs,
-                piece_radius,
-                piece_growth,
-                piece_owner,
-                field,
-            )
+            insert_state(tree, scratch, x, goal_slot, fp, k, world)
         counters[ITER] += 1
-        if counters[FIRST_SOLUTION] < 0 and ni[PARENT, goal_slot] >= 0:
+        if counters[FIRST_SOLUTION] < 0 and tree.ni[PARENT, goal_slot] >= 0:
             counters[FIRST_SOLUTION] = counters[ITER]
         done += 1
     if counters[N_NODES] >= tree_size:
@@ -890,32 +724,6 @@ def grow(
 
 
 @njit
-def check_edge(
-    c,
-    t_start,
-    tau,
-    counters,
-    piece_lo,
-    piece_hi,
-    piece_origin,
-    piece_coeffs,
-    piece_radius,
-    piece_growth,
-    piece_owner,
-    field,
-):
+def check_edge(c, t_start, tau, counters, world):
     """:func:`edge_is_free` as an entry point for the driver (direct edge, start check)."""
-    return edge_is_free(
-        c,
-        t_start,
-        tau,
-        counters,
-        piece_lo,
-        piece_hi,
-        piece_origin,
-        piece_coeffs,
-        piece_radius,
-        piece_growth,
-        piece_owner,
-        field,
-    )
+    return edge_is_free(c, t_start, tau, counters, world)

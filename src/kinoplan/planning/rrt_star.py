@@ -45,6 +45,7 @@ from ..dynamics.braking import braking_trajectory
 from ..dynamics.double_integrator import solve_tau
 from ..errors import InvalidInputError
 from ..trajectory import Trajectory
+from ..world.collision import PackedWorld
 from ..world.world import World
 from . import _kernels as K
 from .config import PlannerConfig
@@ -52,6 +53,11 @@ from .result import PlanResult, PlanStats, PlanStatus, PlanTree
 from .termination import Termination
 
 __all__ = ["plan"]
+
+#: Tree slots allocated up front [-]; more are added by doubling as the tree grows
+#: (:meth:`_Run._more_space`), up to ``tree_size + 1``. 1024 covers the online settings
+#: (75 to 1000 nodes) in one allocation of ~200 kB.
+INITIAL_CAPACITY = 1024
 
 #: Pre-drawn samples per block. Fixed (not tied to the tree size) so that the random
 #: stream, and so the result, depends only on the seed and the configuration.
@@ -202,29 +208,57 @@ class _Run:
         self.config = config
         self.start_time = start_time
         self.t_call = t_call
-        self.packed = tuple(_readonly(a) for a in world.packed())
+        self.packed = PackedWorld(*(_readonly(a) for a in world.packed()))
         self.fp = np.array([config.r, config.max_speed, config.max_accel, config.neighbor_factor])
-        cap = config.tree_size + 1
-        self.goal_slot = cap - 1
-        self.xs = np.zeros((cap, 4))
-        self.nf = np.zeros((4, cap))
-        self.ni = np.full((3, cap), -1, dtype=np.int64)
-        self.ec = np.zeros((cap, 2, 4))
-        self.counters = np.zeros(K.N_COUNTERS, dtype=np.int64)
-        self.counters[K.FIRST_SOLUTION] = -1
-        self.xs[0] = start
-        self.xt = np.zeros((4, cap))  # structure-of-arrays copy of xs for the bound pass
-        self.xt[:, 0] = start
-        self.nf[K.T, 0] = start_time
-        self.ec[0, :, 0] = start[:2]
-        self.ec[0, :, 1] = start[2:]
-        self.counters[K.N_NODES] = 1
-        self.xs[self.goal_slot] = goal
-        self.nf[K.T, self.goal_slot] = math.inf
-        self.nf[K.C, self.goal_slot] = math.inf
-        self.guess = np.zeros(3)  # previous k-th neighbour costs (see _kernels.nearest)
+        # Slots grow with the tree (amortised doubling), so a huge tree_size under a short
+        # time budget costs only what is used.
+        cap = min(config.tree_size, INITIAL_CAPACITY) + 1
+        self.kt = K.new_tree(cap)
+        self.scratch = K.new_scratch(cap)
+        kt = self.kt
+        kt.xs[0] = start
+        kt.xt[:, 0] = start
+        kt.nf[K.T, 0] = start_time
+        kt.ec[0, :, 0] = start[:2]
+        kt.ec[0, :, 1] = start[2:]
+        kt.counters[K.N_NODES] = 1
+        goal_slot = cap - 1
+        kt.xs[goal_slot] = goal
+        kt.nf[K.T, goal_slot] = math.inf
+        kt.nf[K.C, goal_slot] = math.inf
         self.direct_used = False
         self.n_seeds = 0
+
+    # The tree's arrays (they are replaced when the tree grows).
+    @property
+    def goal_slot(self) -> int:
+        return self.kt.xs.shape[0] - 1
+
+    @property
+    def xs(self) -> np.ndarray:
+        return self.kt.xs
+
+    @property
+    def nf(self) -> np.ndarray:
+        return self.kt.nf
+
+    @property
+    def ni(self) -> np.ndarray:
+        return self.kt.ni
+
+    @property
+    def ec(self) -> np.ndarray:
+        return self.kt.ec
+
+    @property
+    def counters(self) -> np.ndarray:
+        return self.kt.counters
+
+    def _more_space(self) -> None:
+        """Double the slots (at most to ``tree_size + 1``)."""
+        cap = min(2 * (self.kt.xs.shape[0] - 1), self.config.tree_size) + 1
+        self.kt = K.grown_tree(self.kt, cap)
+        self.scratch = K.new_scratch(cap)
 
     @property
     def goal_reached(self) -> bool:
@@ -235,7 +269,7 @@ class _Run:
     def _point_in_contact(self, state: np.ndarray, t: float) -> bool:
         c = np.zeros((2, 4))
         c[:, 0] = state[:2]
-        return K.edge_first_contact(c, t, 0.0, *self.packed) < math.inf
+        return K.edge_first_contact(c, t, 0.0, *self.packed) < math.inf  # uncounted
 
     def start_is_valid(self) -> bool:
         """Inside the field and not in contact with an obstacle at ``start_time``."""
@@ -243,13 +277,21 @@ class _Run:
 
     def goal_is_valid(self) -> bool:
         """Inside the field, within ``max_speed``, and not inside an obstacle that stays put."""
-        x_min, x_max, y_min, y_max = self.packed[-1]
+        x_min, x_max, y_min, y_max = self.packed.field
         gx, gy = self.goal[0], self.goal[1]
         if not (x_min < gx < x_max and y_min < gy < y_max):
             return False
         if math.hypot(self.goal[2], self.goal[3]) > self.config.max_speed * (1.0 + 1e-12):
             return False
-        lo, hi, origin, coeffs, radius, growth = self.packed[:6]
+        w = self.packed
+        lo, hi, origin, coeffs, radius, growth = (
+            w.piece_lo,
+            w.piece_hi,
+            w.piece_origin,
+            w.piece_coeffs,
+            w.piece_radius,
+            w.piece_growth,
+        )
         t = self.start_time
         static = np.all(coeffs[:, :, 1:] == 0.0, axis=(1, 2)) & (growth >= 0.0) & (lo <= t) & (hi == math.inf)
         gap = np.hypot(coeffs[:, 0, 0] - gx, coeffs[:, 1, 0] - gy) - (radius + growth * (t - origin))
@@ -283,9 +325,9 @@ class _Run:
             return False
         cbuf = np.zeros((2, 4))
         fitted, cost = K.fit_edge(self.start, self.goal, tau, cost, self.fp, cbuf, self.counters)
-        if not K.check_edge(cbuf, self.start_time, fitted, self.counters, *self.packed):
+        if not K.check_edge(cbuf, self.start_time, fitted, self.counters, self.packed):
             return False
-        K.set_parent(self.xs, self.nf, self.ni, self.ec, self.goal_slot, 0, fitted, cost, cbuf)
+        K.set_parent(self.kt, self.goal_slot, 0, fitted, cost, cbuf)
         self.counters[K.FIRST_SOLUTION] = 0
         self.direct_used = fitted == tau
         return self.direct_used
@@ -309,7 +351,7 @@ class _Run:
     def region(self) -> tuple[float, float, float, float]:
         """Box positions are sampled in [m]: the field less the margin, or (unbounded
         field) the box around start and goal grown by half its diagonal plus 2 m."""
-        x_min, x_max, y_min, y_max = (float(v) for v in self.packed[-1])
+        x_min, x_max, y_min, y_max = (float(v) for v in self.packed.field)
         if all(math.isfinite(v) for v in (x_min, x_max, y_min, y_max)):
             m = self.world.robot_radius if self.config.sample_margin is None else self.config.sample_margin
             m = min(m, 0.49 * (x_max - x_min), 0.49 * (y_max - y_min))
@@ -346,25 +388,13 @@ class _Run:
             chunk = min(cfg.chunk_iterations, cap - int(c[K.ITER]))
             if cap_term is not None:
                 chunk = min(chunk, cap_term - int(c[K.ITER]))
-            code = K.grow(
-                self.xs,
-                self.xt,
-                self.nf,
-                self.ni,
-                self.ec,
-                self.fp,
-                cfg.tree_size,
-                c,
-                samples,
-                is_goal,
-                seeds,
-                chunk,
-                self.guess,
-                *self.packed,
-            )
+            code = K.grow(self.kt, self.scratch, self.packed, self.fp, cfg.tree_size, samples, is_goal, seeds, chunk)
             if code == K.NEED_SAMPLES:
                 samples, is_goal = self._draw(gen)
                 c[K.RAND_POS] = 0
+            elif code == K.NEED_SPACE:
+                self._more_space()
+                c = self.counters
 
     # -- the result -------------------------------------------------------------------------
 
