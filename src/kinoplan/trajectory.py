@@ -11,6 +11,14 @@ is an exact cubic per axis; we store it in the power basis of the edge's local t
 ``coeffs`` has shape (n, 2, 4): edge, axis (x, y), power. ``knots`` has shape (n + 1,)
 and holds absolute times; ``t0 = knots[0]`` is the time of the world snapshot the
 trajectory was planned in (or a later time for a re-timed remainder).
+
+Usable time range. Knots are float64 seconds on the caller's clock, so a time ``t`` is
+resolved to ``|t| * 2.2e-16`` s, and an edge loses that much of its duration when its
+end is stored. Evaluated at its end, a trajectory then misses its end state by about
+``speed * |t| * 2.2e-16`` in position and ``|u| * |t| * 2.2e-16`` in velocity. For
+``|t| <= 1e9`` s (32 years: any monotonic clock, and Unix time until 2286) that is below
+1e-6 m and 1e-6 m/s at the speeds of a soccer robot; at ``|t| = 1e12`` it is ~0.1 mm, at
+``1e15`` ~0.07 m/s. Keep ``t0`` below 1e9 s (e.g. seconds since the robot started).
 """
 
 from __future__ import annotations
@@ -19,10 +27,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ._validation import as_array, as_states, finite_float, nonnegative_float
+from ._validation import as_array, as_states, describe, finite_float, nonnegative_float
 from .errors import InvalidInputError
 
-__all__ = ["Trajectory", "hermite_coeffs"]
+__all__ = ["MAX_SAMPLES", "Trajectory", "hermite_coeffs", "representable"]
+
+#: Most points :meth:`Trajectory.sample` returns (80 MB of states); a ``dt`` that would
+#: give more is refused rather than exhausting memory.
+MAX_SAMPLES = 2_500_000
 
 
 def hermite_coeffs(x0: np.ndarray, x1: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -58,6 +70,23 @@ def _poly_eval(c: np.ndarray, s: np.ndarray) -> np.ndarray:
     return pos, vel, acc
 
 
+def representable(coeffs: np.ndarray, durations: np.ndarray) -> np.ndarray:
+    """Per edge, whether position, velocity and acceleration stay finite in float64.
+
+    Bounds each on the edge by the sum of its terms' magnitudes (``sum |c_n| h^n`` for the
+    position, and likewise for the derivatives), with a factor 4 of head room for the
+    intermediate sums of Horner's rule. ``coeffs`` (n, 2, 4), ``durations`` (n,) -> (n,).
+    """
+    c = np.abs(np.asarray(coeffs, dtype=np.float64))
+    h = np.asarray(durations, dtype=np.float64)[:, None]
+    with np.errstate(over="ignore", invalid="ignore"):
+        pos = c[..., 0] + h * (c[..., 1] + h * (c[..., 2] + h * c[..., 3]))
+        vel = c[..., 1] + h * (2.0 * c[..., 2] + 3.0 * h * c[..., 3])
+        acc = 2.0 * c[..., 2] + 6.0 * h * c[..., 3]
+        bound = 4.0 * (pos + vel + acc)
+    return np.all(np.isfinite(bound), axis=-1) & np.all(np.isfinite(c), axis=(-2, -1))
+
+
 class Trajectory:
     """A translational trajectory ``(x, y, vx, vy)(t)`` made of cubic edges.
 
@@ -91,8 +120,19 @@ class Trajectory:
             raise InvalidInputError(
                 f"coeffs: expected shape ({knots.size - 1}, 2, 4) to match {knots.size} knots, got {coeffs.shape}"
             )
-        if np.any(np.diff(knots) < 0.0):
-            raise InvalidInputError("knots: expected non-decreasing times, got a decrease")
+        steps = np.diff(knots)
+        if np.any(steps < 0.0):
+            k = int(np.argmax(steps < 0.0))
+            raise InvalidInputError(f"knots: expected non-decreasing times, got {knots[k]!r} then {knots[k + 1]!r}")
+        if not np.all(np.isfinite(steps)):
+            raise InvalidInputError(f"knots: expected durations float64 can hold, got a span of {describe(knots)}")
+        ok = representable(coeffs, steps)
+        if not np.all(ok):
+            k = int(np.argmin(ok))
+            raise InvalidInputError(
+                f"coeffs: expected edges whose position, velocity and acceleration float64 can hold, "
+                f"got edge {k} of {steps[k]!r} s with coefficients {describe(coeffs[k])}"
+            )
         self._knots = knots
         self._coeffs = coeffs
         self._knots.setflags(write=False)
@@ -119,9 +159,21 @@ class Trajectory:
             raise InvalidInputError(f"states: expected shape (n + 1, 4) with n >= 1, got {states.shape}")
         if times.shape != (states.shape[0],):
             raise InvalidInputError(f"times: expected shape ({states.shape[0]},) to match states, got {times.shape}")
-        if np.any(np.diff(times) < 0.0):
-            raise InvalidInputError("times: expected non-decreasing times, got a decrease")
-        coeffs = hermite_coeffs(states[:-1], states[1:], np.diff(times))
+        steps = np.diff(times)
+        if np.any(steps < 0.0):
+            k = int(np.argmax(steps < 0.0))
+            raise InvalidInputError(f"times: expected non-decreasing times, got {times[k]!r} then {times[k + 1]!r}")
+        if not np.all(np.isfinite(steps)):
+            raise InvalidInputError(f"times: expected durations float64 can hold, got a span of {describe(times)}")
+        with np.errstate(all="ignore"):  # a step too short overflows; refused just below
+            coeffs = hermite_coeffs(states[:-1], states[1:], steps)
+        ok = representable(coeffs, steps)
+        if not np.all(ok):
+            k = int(np.argmin(ok))
+            raise InvalidInputError(
+                f"times: expected steps long enough for float64 to hold the cubic between the states, got a "
+                f"step of {steps[k]!r} s from {describe(states[k])} to {describe(states[k + 1])}"
+            )
         return cls._trusted(times, coeffs)
 
     @classmethod
@@ -135,13 +187,24 @@ class Trajectory:
         c = np.zeros((1, 2, 4))
         c[0, :, 0] = state[:2]
         c[0, :, 1] = state[2:]
-        return cls._trusted(np.array([t0, t0 + duration]), c)
+        t_end = t0 + duration
+        if not (np.isfinite(t_end) and representable(c, np.array([duration]))[0]):
+            raise InvalidInputError(
+                f"duration: expected a span float64 can hold from t0 = {t0!r} at velocity {describe(state[2:])}, "
+                f"got {duration!r}"
+            )
+        return cls._trusted(np.array([t0, t_end]), c)
 
     @staticmethod
     def concatenate(parts: Sequence[Trajectory]) -> Trajectory:
         """Chain trajectories end to start. Each part must start when the previous ends."""
+        if isinstance(parts, Trajectory) or not isinstance(parts, Sequence) or isinstance(parts, (str, bytes)):
+            raise InvalidInputError(f"parts: expected a sequence of Trajectory, got {describe(parts)}")
         if not parts:
             raise InvalidInputError("parts: expected at least one trajectory, got none")
+        for i, part in enumerate(parts):
+            if not isinstance(part, Trajectory):
+                raise InvalidInputError(f"parts[{i}]: expected a Trajectory, got {describe(part)}")
         for a, b in zip(parts[:-1], parts[1:]):
             if abs(a.t_end - b.t0) > 1e-9 * max(1.0, abs(a.t_end)):
                 raise InvalidInputError(
@@ -193,7 +256,10 @@ class Trajectory:
     # -- evaluation --------------------------------------------------------------------
 
     def _locate(self, t) -> tuple[np.ndarray, np.ndarray]:
-        t = np.clip(np.asarray(t, dtype=np.float64), self._knots[0], self._knots[-1])
+        t = as_array(t, "t", finite=False)
+        if np.any(np.isnan(t)):
+            raise InvalidInputError(f"t: expected times (inf clamps to an end), got {describe(t)}")
+        t = np.clip(t, self._knots[0], self._knots[-1])
         k = np.searchsorted(self._knots, t, side="right") - 1
         k = np.clip(k, 0, self.n_edges - 1)
         return k, t - self._knots[k]
@@ -217,6 +283,11 @@ class Trajectory:
         dt = nonnegative_float(dt, "dt")
         if dt == 0.0:
             raise InvalidInputError("dt: expected a finite number > 0, got 0.0")
+        if self.duration / dt > MAX_SAMPLES:
+            raise InvalidInputError(
+                f"dt: expected at most {MAX_SAMPLES} samples over the {self.duration:.6g} s trajectory, "
+                f"got dt = {dt!r} s ({self.duration / dt:.3g} samples)"
+            )
         t = np.union1d(np.arange(self.t0, self.t_end, dt), self._knots)
         return t, self.state(t)
 
@@ -230,11 +301,16 @@ class Trajectory:
 
         ``u`` is affine on each edge, so ``∫|u|²`` is ``h (|u_a|² + u_a·u_b + |u_b|²) / 3``.
         """
+        r = nonnegative_float(r, "r")
         h = self.edge_durations()
+        if r == 0.0:
+            return float(np.sum(h))
         ua = 2.0 * self._coeffs[:, :, 2]
         ub = ua + 6.0 * self._coeffs[:, :, 3] * h[:, None]
-        effort = h * np.sum(ua * ua + ua * ub + ub * ub, axis=-1) / 3.0
-        return float(np.sum(h) + r * np.sum(effort))
+        with np.errstate(over="ignore"):  # a cost beyond float64 is inf
+            effort = h * np.sum(ua * ua + ua * ub + ub * ub, axis=-1) / 3.0
+            total = float(np.sum(h) + r * np.sum(effort))
+        return total if not np.isnan(total) else np.inf
 
     def max_control(self) -> float:
         """Exact ``max |u(t)|`` (Euclidean norm): ``u`` is affine per edge, so at an end."""
@@ -253,7 +329,11 @@ class Trajectory:
 
     def shifted(self, dt: float) -> Trajectory:
         """The same motion, ``dt`` seconds later."""
-        return Trajectory._trusted(self._knots + finite_float(dt, "dt"), self._coeffs)
+        dt = finite_float(dt, "dt")
+        knots = self._knots + dt
+        if not np.all(np.isfinite(knots)):
+            raise InvalidInputError(f"dt: expected a shift that keeps the knots finite, got {dt!r}")
+        return Trajectory._trusted(knots, self._coeffs)
 
     def after(self, t: float) -> Trajectory:
         """The remainder from absolute time ``t`` (clamped to the trajectory) to the end.

@@ -31,9 +31,9 @@ import numpy as np
 
 from .._jit import njit
 from .._poly import depressed_quartic_candidates
-from .._validation import as_states, positive_float
+from .._validation import as_array, as_states, describe, finite_float, positive_float
 from ..errors import InvalidInputError
-from ..trajectory import Trajectory, hermite_coeffs
+from ..trajectory import Trajectory, hermite_coeffs, representable
 from .limits import edge_max_control, edge_max_speed
 
 __all__ = ["DoubleIntegrator", "cost_at", "solve_pair", "solve_tau"]
@@ -77,7 +77,8 @@ def solve_tau(x0: np.ndarray, x1: np.ndarray, r: float) -> tuple[np.ndarray, np.
     # Rank the candidates with the expanded form (cheap; its cancellation cannot change
     # which root is best by more than rounding), then evaluate the winner in e-form.
     inv = 1.0 / np.where(cand > 0.0, cand, 1.0)
-    ranked = cand + r * inv * (4.0 * q[..., None] + inv * (-12.0 * b[..., None] + inv * 12.0 * a[..., None]))
+    r_ = np.asarray(r)[..., None]  # r may hold one weight per pair (see DoubleIntegrator.solve)
+    ranked = cand + r_ * inv * (4.0 * q[..., None] + inv * (-12.0 * b[..., None] + inv * 12.0 * a[..., None]))
     ranked = np.where(cand > 0.0, ranked, np.inf)
     k = np.argmin(ranked, axis=-1)[..., None]
     tau = np.take_along_axis(cand, k, axis=-1)[..., 0]
@@ -174,6 +175,81 @@ def solve_pair(x0, x1, r):
     return best_tau, best_cost
 
 
+# Inputs whose natural time scale lies outside [2^-_SCALE_BAND, 2^_SCALE_BAND] s are solved on
+# an exactly rescaled copy: the closed form raises the time scale to the 12th power
+# (resolvent discriminant), which overflows from |v| ~ 1e25 and underflows below ~1e-27.
+_SCALE_BAND = 30
+
+
+def _scaled_pairs(x0: np.ndarray, x1: np.ndarray, r: float):
+    """Exact power-of-two rescaling of the pairs that need it.
+
+    The problem is invariant under ``p -> p / lam``, ``v -> v mu / lam``, ``t -> t / mu``,
+    ``r -> r lam^2 / mu^4`` with ``c -> c / mu`` (every term of c(π) scales alike). With
+    ``mu`` the time scale ``max(|Δp|^(1/2) r^(1/4), |v| r^(1/2))`` and
+    ``lam = mu^2 / sqrt(r)``, both rounded to powers of two (so the scaling is exact),
+    the copy has ``|Δp|, |v| <= ~1`` and ``r ~ 1``. Returns ``None`` when no pair needs
+    it, else ``(index, x0', x1', r', k, j)`` with ``index`` into the flattened batch: ``tau = tau' 2^k``, ``c = c' 2^k``, positions
+    ``2^j`` and velocities ``2^(j - k)`` times the copy's.
+    """
+    x0, x1 = np.broadcast_arrays(x0, x1)
+    x0, x1 = x0.reshape(-1, 4), x1.reshape(-1, 4)
+    half_dp = 0.5 * x1[:, :2] - 0.5 * x0[:, :2]  # exact and never overflows
+    p_max = 2.0 * np.max(np.abs(half_dp), axis=-1)  # may be inf: used only for the test
+    v_max = np.maximum(np.max(np.abs(x0[:, 2:]), axis=-1), np.max(np.abs(x1[:, 2:]), axis=-1))
+    lo, hi = 2.0**-_SCALE_BAND, 2.0**_SCALE_BAND
+    moving = (p_max > 0.0) | (v_max > 0.0)
+    if lo <= r <= hi:
+        extreme = moving & ((p_max > hi * hi) | (v_max > hi) | ((p_max < lo * lo) & (v_max < lo)))
+    else:
+        extreme = moving
+    if not np.any(extreme):
+        return None
+    idx = np.flatnonzero(extreme)
+    hd, v0, v1 = half_dp[idx], x0[idx, 2:], x1[idx, 2:]
+    lr = math.log2(r)
+    with np.errstate(divide="ignore"):
+        lp = np.log2(np.max(np.abs(hd), axis=-1)) + 1.0
+        lv = np.log2(np.maximum(np.max(np.abs(v0), axis=-1), np.max(np.abs(v1), axis=-1)))
+    k = np.rint(np.maximum(0.5 * lp + 0.25 * lr, lv + 0.5 * lr)).astype(np.int64)
+    j = np.rint(2.0 * k - 0.5 * lr).astype(np.int64)
+    s0 = np.zeros(hd.shape[:-1] + (4,))
+    s1 = np.zeros(hd.shape[:-1] + (4,))
+    s1[..., :2] = np.ldexp(hd, (1 - j)[..., None])
+    s0[..., 2:] = np.ldexp(v0, (k - j)[..., None])
+    s1[..., 2:] = np.ldexp(v1, (k - j)[..., None])
+    r_s = np.ldexp(r, 2 * j - 4 * k)
+    return idx, s0, s1, r_s, k, j
+
+
+def _solve_exact(x0: np.ndarray, x1: np.ndarray, r: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`solve_tau` for any finite input: extreme pairs go through :func:`_scaled_pairs`.
+
+    Raises :class:`InvalidInputError` when ``tau*`` or its cost is beyond float64 (inf,
+    or 0 for different states), instead of returning a value that is not the answer.
+    """
+    x0, x1 = np.broadcast_arrays(x0, x1)
+    scaled = _scaled_pairs(x0, x1, r)
+    if scaled is None:
+        return solve_tau(x0, x1, r)
+    with np.errstate(all="ignore"):  # the extreme pairs' unscaled values are replaced below
+        tau, cost = solve_tau(x0, x1, r)
+    idx, s0, s1, r_s, k, _ = scaled
+    tau_s, cost_s = solve_tau(s0, s1, r_s)
+    tau, cost = np.array(tau, dtype=np.float64).reshape(-1), np.array(cost, dtype=np.float64).reshape(-1)
+    tau[idx] = np.ldexp(tau_s, k)
+    cost[idx] = np.ldexp(cost_s, k)
+    bad = ~np.isfinite(tau[idx]) | ~np.isfinite(cost[idx]) | (tau[idx] <= 0.0)
+    if np.any(bad):
+        first = idx[np.argmax(bad)]
+        raise InvalidInputError(
+            "x0, x1: expected a pair whose optimal arrival time and cost float64 can represent, got "
+            f"x0 = {describe(x0.reshape(-1, 4)[first])}, x1 = {describe(x1.reshape(-1, 4)[first])} "
+            f"(tau* = {tau[first]:.3g} s, cost {cost[first]:.3g})"
+        )
+    return tau.reshape(x0.shape[:-1]), cost.reshape(x0.shape[:-1])
+
+
 class DoubleIntegrator:
     """The robot's translation as a 2-D double integrator with the paper's cost.
 
@@ -230,12 +306,17 @@ class DoubleIntegrator:
     def solve(self, x0, x1) -> tuple[np.ndarray, np.ndarray]:
         """``(tau*, c(tau*))`` for state pairs (..., 4) -> (...), (...)."""
         x0, x1 = self._pair(x0, x1)
-        tau, cost = solve_tau(x0, x1, self.r)
+        tau, cost = _solve_exact(x0, x1, self.r)
         return tau[()], cost[()]
 
     def arrival_time(self, x0, x1) -> np.ndarray:
         """Optimal arrival time ``tau*`` [s]: the global minimiser of ``c(tau)`` over
-        ``tau > 0`` (0 for equal states). Shapes (..., 4), (..., 4) -> (...)."""
+        ``tau > 0`` (0 for equal states). Shapes (..., 4), (..., 4) -> (...).
+
+        Exact (to rounding) for every finite pair whose answer float64 can hold, down to
+        velocity differences of 1e-300 and up to positions of 1e300; a pair whose
+        ``tau*`` or cost would overflow raises :class:`InvalidInputError`. Never NaN.
+        """
         return self.solve(x0, x1)[0]
 
     def cost(self, x0, x1) -> np.ndarray:
@@ -243,12 +324,17 @@ class DoubleIntegrator:
         return self.solve(x0, x1)[1]
 
     def cost_at(self, x0, x1, tau) -> np.ndarray:
-        """``c(tau)`` at given durations (``inf`` where ``tau <= 0``)."""
+        """``c(tau)`` at given durations [s] (``inf`` where ``tau <= 0`` and at ``tau = inf``;
+        equal states cost 0 at ``tau = 0``). ``tau`` broadcasts against the pairs."""
         x0, x1 = self._pair(x0, x1)
-        tau = np.asarray(tau, dtype=np.float64)
+        tau = as_array(tau, "tau", finite=False)
         if np.any(np.isnan(tau)):
-            raise InvalidInputError("tau: expected numbers, got NaN")
-        return cost_at(x0, x1, tau, self.r)[()]
+            raise InvalidInputError(f"tau: expected numbers (inf allowed), got {describe(tau)}")
+        with np.errstate(all="ignore"):
+            c = cost_at(x0, x1, tau, self.r)
+        # tau = inf costs inf (the kernel forms inf - inf there); overflow is inf too.
+        c = np.where(np.isinf(tau) | np.isnan(c), np.inf, c)
+        return c[()]
 
     def steer(self, x0, x1, t0: float = 0.0) -> Trajectory:
         """The optimal trajectory from ``x0`` (at absolute time ``t0``) to ``x1``.
@@ -258,13 +344,31 @@ class DoubleIntegrator:
         x0, x1 = self._pair(x0, x1)
         if x0.shape != (4,) or x1.shape != (4,):
             raise InvalidInputError(f"x0, x1: steer takes one pair of shape (4,), got {x0.shape} and {x1.shape}")
-        t0 = float(t0)
-        if not math.isfinite(t0):
-            raise InvalidInputError(f"t0: expected a finite number, got {t0!r}")
-        tau, _ = solve_tau(x0, x1, self.r)
+        t0 = finite_float(t0, "t0")
+        tau, _ = _solve_exact(x0, x1, self.r)
         tau = float(tau)
-        coeffs = hermite_coeffs(x0, x1, tau)[None]
-        return Trajectory._trusted(np.array([t0, t0 + tau]), coeffs)
+        scaled = _scaled_pairs(x0, x1, self.r)
+        if scaled is None:
+            coeffs = hermite_coeffs(x0, x1, tau)[None]
+        else:
+            # Extreme scales: form the cubic on the rescaled copy (tau^3 would under- or
+            # overflow here) and scale its coefficients back: c_n -> c_n 2^(j - n k).
+            _, s0, s1, _, k, j = scaled
+            k, j = int(k[0]), int(j[0])
+            c = hermite_coeffs(s0[0], s1[0], math.ldexp(tau, -k))
+            coeffs = np.empty((1, 2, 4))
+            coeffs[0, :, 0] = x0[:2]
+            coeffs[0, :, 1] = x0[2:]
+            with np.errstate(over="ignore"):  # overflow is refused just below
+                coeffs[0, :, 2] = np.ldexp(c[:, 2], j - 2 * k)
+                coeffs[0, :, 3] = np.ldexp(c[:, 3], j - 3 * k)
+        t_end = t0 + tau
+        if not (math.isfinite(t_end) and bool(representable(coeffs, np.array([tau]))[0])):
+            raise InvalidInputError(
+                f"x0, x1: expected a pair whose steering cubic float64 can represent, got x0 = {describe(x0)}, "
+                f"x1 = {describe(x1)} (tau* = {tau:.3g} s)"
+            )
+        return Trajectory._trusted(np.array([t0, t_end]), coeffs)
 
     def within_limits(self, x0, x1) -> np.ndarray:
         """Whether the optimal edge ``x0 -> x1`` keeps ``|v| <= max_speed`` and

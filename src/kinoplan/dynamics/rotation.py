@@ -315,6 +315,14 @@ class RotationProfile:
                     self._max_rate,
                     self._max_accel,
                 )
+        w = max(abs(self.start_rate), abs(self.final_rate), self._max_rate)
+        with np.errstate(over="ignore"):
+            worst = max(self._max_accel * t_req * t_req, w * t_req, w * w / self._max_accel)
+        if not worst * 2.0**16 < math.inf:
+            raise InvalidInputError(
+                f"duration: expected a time whose stretched profile float64 can hold (max_accel * duration^2 "
+                f"below ~1e303), got {t_req!r}"
+            )
         return _stretch(self, t_req)
 
     def __repr__(self) -> str:
@@ -424,6 +432,7 @@ def rotation_profile(
         raise InvalidInputError(f"omega1: expected |omega1| <= max_rate = {vmax!r} rad/s, got {w1!r}")
     if not isinstance(wrap, (bool, np.bool_)):
         raise InvalidInputError(f"wrap: expected True or False, got {describe(wrap)}")
+    _check_range(th0, w0, th1, w1, vmax, acc)
 
     best = None
     for target in _candidate_targets(th0, w0, th1, w1, acc, bool(wrap)):
@@ -433,9 +442,35 @@ def rotation_profile(
             best = (key, target, segments)
     _, target, segments = best
     prof = _build_profile(th0, w0, segments, target, w1, vmax, acc)
+    if not (np.all(np.isfinite(prof.phase_starts)) and np.all(np.isfinite(prof.phase_angles))):  # pragma: no cover
+        raise InvalidInputError(  # _check_range leaves head room; this only guards it
+            f"theta0, omega0, theta1: expected a rotation float64 can hold, got {th0!r}, {w0!r}, {th1!r} "
+            f"with max_rate={vmax!r}, max_accel={acc!r}"
+        )
     if duration is not None:
         prof = prof.stretched(duration)
     return prof
+
+
+def _check_range(th0: float, w0: float, th1: float, w1: float, vmax: float, acc: float) -> None:
+    """Refuse inputs whose profile float64 cannot hold (times, angles or squared rates overflow).
+
+    The closed forms square rates and multiply ``max_accel`` by angles; a bound on each with
+    a factor 2^16 of head room keeps every intermediate finite, so an accepted input never
+    yields inf or NaN. Any rotation a robot can make is far inside it.
+    """
+    w = max(abs(w0), abs(w1), vmax)
+    span = abs(th0) + abs(th1) + 4.0 * _TWO_PI
+    with np.errstate(over="ignore"):
+        terms = np.array([w * w / acc, span, acc * (span + w * w / acc), w / acc], dtype=np.float64)
+        t_total = (span + terms[0]) / vmax + 2.0 * terms[3]
+        worst = max(float(terms.max()), t_total, w * t_total)
+    if not worst * 2.0**16 < math.inf:
+        raise InvalidInputError(
+            f"theta0, omega0, theta1: expected a rotation float64 can hold (times, angles and squared rates "
+            f"below ~1e303), got theta0={th0!r}, omega0={w0!r}, theta1={th1!r} with max_rate={vmax!r}, "
+            f"max_accel={acc!r} (duration ~{t_total:.3g} s)"
+        )
 
 
 # ---------------------------------------------------------------------------------------
