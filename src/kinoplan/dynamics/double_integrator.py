@@ -189,8 +189,9 @@ def _scaled_pairs(x0: np.ndarray, x1: np.ndarray, r: float):
     ``mu`` the time scale ``max(|Δp|^(1/2) r^(1/4), |v| r^(1/2))`` and
     ``lam = mu^2 / sqrt(r)``, both rounded to powers of two (so the scaling is exact),
     the copy has ``|Δp|, |v| <= ~1`` and ``r ~ 1``. Returns ``None`` when no pair needs
-    it, else ``(index, x0', x1', r', k, j)`` with ``index`` into the flattened batch: ``tau = tau' 2^k``, ``c = c' 2^k``, positions
-    ``2^j`` and velocities ``2^(j - k)`` times the copy's.
+    it, else ``(index, x0', x1', r', k, j)`` with ``index`` into the flattened batch:
+    ``tau = tau' 2^k``, ``c = c' 2^k``, positions ``2^j`` and velocities ``2^(j - k)``
+    times the copy's.
     """
     x0, x1 = np.broadcast_arrays(x0, x1)
     x0, x1 = x0.reshape(-1, 4), x1.reshape(-1, 4)
