@@ -2,53 +2,104 @@
 
 Sub-commands (DESIGN.md): ``demo``, ``simulate``, ``reproduce``, ``bench``. Each front end
 is imported only when its command runs, so ``kinoplan --help`` stays instant.
+
+The command line keeps its word: every argument is checked before any work, and a bad
+one ends the command with exit code 2 and one line on stderr,
+``kinoplan <command>: <argument>: expected ..., got ...``; nothing has run and nothing
+has been written then.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import re
 import sys
+import tempfile
 from pathlib import Path
+from typing import NoReturn
 
-__all__ = ["main"]
+__all__ = ["MAX_EPISODES", "main"]
+
+#: Most episodes ``kinoplan bench online`` accepts per planner: each takes seconds, and
+#: the suite runs five variants, so 1000 is already hours of work.
+MAX_EPISODES = 1000
+
+_SIMULATE_EPILOG = """\
+Settings: a --config file's values hold unless the matching flag is given; then the flag
+wins. A [sim] section overrides only the keys it names on top of the paper's scenario.
+--tree-size (and [planner] tree_size) is capped at 2000 nodes: on the sim clock a plan is
+never cut by time and its cost grows about quadratically with the tree.
+
+Memory: the per-tick log (poses, references, commands at 60 Hz, written to
+DIR/episode.npz) is kept in memory and grows with the episode's length, about 0.1 MB
+per simulated second (a 1200 s episode: ~130 MB more); [online] max_time bounds it.
+"""
 
 
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
-    return value
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors: ``kinoplan <command>: <argument>: expected ..., got ...``."""
+
+    def error(self, message: str) -> NoReturn:
+        choice = re.match(r"argument (\S+): invalid choice: (.*) \(choose from (.*)\)$", message)
+        if choice:
+            message = f"{choice.group(1)}: expected one of {choice.group(3)}, got {choice.group(2)}"
+        else:
+            message = re.sub(r"^argument (\S+): ", r"\1: ", message)
+        self.exit(2, f"{self.prog}: {' '.join(message.split())}\n")
 
 
-def _nonnegative_int(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
-    return value
+def _int_in(minimum: int, maximum: int | None = None):
+    """An argparse type: an integer in ``[minimum, maximum]``."""
+    expected = f"an integer >= {minimum}" if maximum is None else f"an integer in [{minimum}, {maximum}]"
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text, 10)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
+        if value < minimum or (maximum is not None and value > maximum):
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {value}")
+        return value
+
+    return parse
 
 
 def _nonnegative_float(text: str) -> float:
-    value = float(text)
-    if not value >= 0.0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text}")
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}") from None
+    if not 0.0 <= value < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
     return value
 
 
+_seed = _int_in(0)  # numpy's SeedSequence takes integers >= 0 (of any size)
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="kinoplan", description=__doc__.splitlines()[0])
+    p = _Parser(prog="kinoplan", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
 
     d = sub.add_parser("demo", help="the paper's online experiment, with figures and animation")
     d.add_argument("--out", type=Path, default=Path("out/demo"))
-    d.add_argument("--seed", type=int, default=1)
+    d.add_argument("--seed", type=_seed, default=1)
     d.add_argument("--no-animation", action="store_true", help="skip the GIF (faster)")
 
-    s = sub.add_parser("simulate", help="one episode; DIR/metrics.json")
-    s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--obstacles", type=_nonnegative_int, default=8)
-    s.add_argument("--obstacle-speed", type=_nonnegative_float, default=1.5)
-    s.add_argument("--tree-size", type=_positive_int, default=75)
-    s.add_argument("--clock", choices=["sim", "wall"], default="sim")
+    s = sub.add_parser(
+        "simulate",
+        help="one episode; DIR/metrics.json",
+        description="One episode of the paper's scenario; writes DIR/metrics.json and DIR/episode.npz.",
+        epilog=_SIMULATE_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    # Defaults of None mean "not given": the --config file, else the paper's scenario, holds.
+    s.add_argument("--seed", type=_seed, default=0)
+    s.add_argument("--obstacles", type=_int_in(0), default=None, help="moving robots (default 8)")
+    s.add_argument("--obstacle-speed", type=_nonnegative_float, default=None, help="their top speed [m/s] (1.5)")
+    s.add_argument("--tree-size", type=_int_in(1), default=None, help="RRT* nodes per plan (75; at most 2000)")
+    s.add_argument("--clock", choices=["sim", "wall"], default=None, help="sim (deterministic; the default) or wall")
     s.add_argument("--planner", default="kinoplan", help="kinoplan, static-replan, direct or sampling")
     s.add_argument("--config", type=Path, default=None, help="TOML file with [planner], [tracker], [sim], [online]")
     s.add_argument("--out", type=Path, default=Path("out/simulate"))
@@ -61,25 +112,80 @@ def _parser() -> argparse.ArgumentParser:
 
     b = sub.add_parser("bench", help="benchmark suites, with progress bars")
     b.add_argument(
-        "suite", nargs="?", default="all", choices=["all", "steering", "world", "planner", "control", "online"]
+        "suite", nargs="?", default="all", choices=["all", "steering", "world", "planner", "control", "online", "soak"]
     )
     b.add_argument("--out", type=Path, default=Path("out/bench"))
     b.add_argument("--quick", action="store_true")
-    b.add_argument("--episodes", type=_positive_int, default=20)
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--episodes", type=_int_in(1, MAX_EPISODES), default=20)
+    b.add_argument("--seed", type=_seed, default=0)
     return p
 
 
+def check_out_dir(path: Path, name: str = "--out") -> None:
+    """Refuse an output directory that cannot be used, before any work.
+
+    ``path`` may exist (as a directory) or not; it must not be a file or lie under one,
+    and the nearest existing directory must accept a new file (probed with a temporary
+    file that is removed at once, so permissions, read-only mounts and /proc all count).
+    """
+    from .errors import InvalidInputError
+
+    text = str(path)
+    try:
+        if path.exists() and not path.is_dir():
+            raise InvalidInputError(f"{name}: expected a directory (existing or new), got an existing file {text!r}")
+        anc = path
+        while not anc.exists() and anc.parent != anc:
+            anc = anc.parent
+        if not anc.is_dir():
+            raise InvalidInputError(f"{name}: expected a directory path, got {text!r} under the file {str(anc)!r}")
+        with tempfile.TemporaryFile(dir=anc):
+            pass
+    except InvalidInputError:
+        raise
+    except (OSError, ValueError) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise InvalidInputError(f"{name}: expected a writable directory, got {text!r} ({reason})") from None
+
+
+def _check(args) -> object:
+    """Check everything the command needs before it starts; returns resolved settings or None."""
+    from .errors import InvalidInputError
+
+    if getattr(args, "out", None) is not None:
+        check_out_dir(args.out)
+    if args.command == "simulate":
+        from .experiments import settings
+        from .online.planners import PLANNERS
+
+        if args.planner not in PLANNERS:
+            raise InvalidInputError(f"--planner: expected one of {sorted(PLANNERS)}, got {args.planner!r}")
+        return settings.load(
+            args.config,
+            tree_size=args.tree_size,
+            n_obstacles=args.obstacles,
+            obstacle_speed=args.obstacle_speed,
+            clock=args.clock,
+        )
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        parser.exit(
+            2,
+            f"kinoplan {args.command}: {extra[0]}: expected an argument of `kinoplan {args.command} --help`, "
+            f"got an unknown one\n",
+        )
     if args.command in ("bench", "reproduce"):
         # Benchmarks measure compiled speed: compile even on a cold cache (see kinoplan._jit).
-        import os
-
         os.environ.setdefault("KINOPLAN_JIT", "1")
     from .errors import InvalidInputError
 
     try:
+        resolved = _check(args)
         if args.command == "demo":
             from .experiments.demo import run as run_demo
 
@@ -87,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
         elif args.command == "simulate":
             from .experiments.episode import run_cli
 
-            run_cli(args)
+            run_cli(args, resolved)
         elif args.command == "reproduce":
             from .experiments.reproduce import run as run_reproduce
 
@@ -96,13 +202,19 @@ def main(argv: list[str] | None = None) -> int:
             import subprocess
 
             # A fresh interpreter, so compilation is on whatever this one decided.
-            env = dict(__import__("os").environ, KINOPLAN_JIT="1")
+            env = dict(os.environ, KINOPLAN_JIT="1")
             return subprocess.call([sys.executable, "-m", "kinoplan.warmup"], env=env)
         elif args.command == "bench":
             from .experiments.bench import run as run_bench
 
             run_bench(args.suite, args.out, quick=args.quick, episodes=args.episodes, seed=args.seed)
     except InvalidInputError as exc:
-        print(f"kinoplan {args.command}: {exc}", file=sys.stderr)
+        print(f"kinoplan {args.command}: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
+    except OSError as exc:  # e.g. the disk filled up while writing: not an argument error
+        print(f"kinoplan {args.command}: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"kinoplan {args.command}: interrupted", file=sys.stderr)
+        return 130
     return 0

@@ -60,4 +60,8 @@ def run(suite: str, out_dir: str | Path, *, quick: bool = False, episodes: int =
         from . import bench_online
 
         results["online"] = bench_online.run(out, episodes=min(episodes, 4) if quick else episodes, seed=seed)
+    if suite == "soak":  # not part of "all": it measures memory over a long run, not speed
+        from . import bench_soak
+
+        results["soak"] = bench_soak.run(out, plans=1_000 if quick else 10_000, seed=seed)
     return results

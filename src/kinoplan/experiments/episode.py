@@ -13,59 +13,35 @@ import dataclasses
 import json
 import math
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import InvalidInputError
 from ..online.config import OnlineConfig
 from ..online.loop import EpisodeResult, run_episode
 from ..online.planners import make_planner
-from ..planning.config import PlannerConfig
 from ..sim import PAPER_GOAL, paper_config, paper_scenario
-from ..sim.config import SimConfig
-from ..tracking.pi_tracker import TrackerConfig
+from . import settings
 
 __all__ = ["episode", "load_config", "run_cli", "write_outputs"]
 
-_SECTIONS = {"planner": PlannerConfig, "tracker": TrackerConfig, "sim": SimConfig, "online": OnlineConfig}
-
-
-def _from_table(cls, table: dict, section: str):
-    names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(table) - names)
-    if unknown:
-        raise InvalidInputError(f"[{section}]: unknown keys {unknown}; expected some of {sorted(names)}")
-    values = {k: tuple(v) if isinstance(v, list) else v for k, v in table.items()}
-    return cls(**values)
-
 
 def load_config(path: str | Path | None) -> dict:
-    """Read a TOML file into ``{"planner": PlannerConfig, "tracker": ..., "sim": ..., "online": ...}``
-    (absent sections are absent from the dict)."""
+    """Read a TOML file into resolved ``{"planner": PlannerConfig, "tracker": ..., "sim": ...,
+    "online": ...}`` (see :mod:`kinoplan.experiments.settings`); ``{}`` for no file."""
     if path is None:
         return {}
-    try:
-        data = tomllib.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise InvalidInputError(f"--config: expected a TOML file, got a missing path {str(path)!r}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InvalidInputError(f"--config: expected valid TOML, got an error: {exc}") from None
-    unknown = sorted(set(data) - set(_SECTIONS))
-    if unknown:
-        raise InvalidInputError(f"--config: unknown sections {unknown}; expected some of {sorted(_SECTIONS)}")
-    return {name: _from_table(_SECTIONS[name], data[name], name) for name in data}
+    return settings.load(path).sections()
 
 
 def episode(
     *,
     seed: int = 0,
     planner: str = "kinoplan",
-    n_obstacles: int = 8,
-    obstacle_speed: float = 1.5,
+    n_obstacles: int | None = None,
+    obstacle_speed: float | None = None,
     tree_size: int | None = None,
-    clock: str = "sim",
+    clock: str | None = None,
     sections: dict | None = None,
     keep_tree: bool = False,
     goal_heading: float = math.pi / 2,
@@ -74,18 +50,23 @@ def episode(
     """Run the paper's scenario once and return the :class:`EpisodeResult`.
 
     The robot starts facing +x and should arrive facing +y (``goal_heading``), so the
-    heading profile, synchronised with the translation, is exercised too.
+    heading profile, synchronised with the translation, is exercised too. ``sections``
+    holds config dataclasses as resolved by :mod:`kinoplan.experiments.settings` (a given
+    ``sim`` is used as is; absent ones are the paper's); ``n_obstacles``,
+    ``obstacle_speed``, ``tree_size`` and ``clock`` override them only when not ``None``.
     """
     sections = dict(sections or {})
-    planner_cfg = sections.get("planner", PlannerConfig())
+    online = sections.get("online", OnlineConfig())
+    planner_cfg = sections.get("planner", online.planner)
     if tree_size is not None:
         planner_cfg = dataclasses.replace(planner_cfg, tree_size=tree_size)
-    online = sections.get("online", OnlineConfig())
-    online = dataclasses.replace(
-        online, clock=clock, planner=planner_cfg, tracker=sections.get("tracker", online.tracker)
-    )
+    online = dataclasses.replace(online, planner=planner_cfg, tracker=sections.get("tracker", online.tracker))
+    if clock is not None:
+        online = dataclasses.replace(online, clock=clock)
     sim_cfg = sections.get("sim") or paper_config()
-    sim_cfg = dataclasses.replace(sim_cfg, n_obstacles=n_obstacles, obstacle_max_speed=obstacle_speed)
+    flags = {"n_obstacles": n_obstacles, "obstacle_max_speed": obstacle_speed}
+    if any(v is not None for v in flags.values()):
+        sim_cfg = dataclasses.replace(sim_cfg, **{k: v for k, v in flags.items() if v is not None})
     # Independent streams: the obstacles' placement and motion depend on the seed alone,
     # so every planner meets the same episode for the same seed.
     sim_seed, planner_seed = np.random.SeedSequence(seed).spawn(2)
@@ -157,21 +138,21 @@ def summary_line(m: dict) -> str:
     )
 
 
-def run_cli(args) -> dict:
-    sections = load_config(args.config)
-    online = sections.get("online", OnlineConfig())
-    bar = _Progress(online.max_time, f"simulate ({args.planner}, {args.clock} clock)")
-    try:
-        result = episode(
-            seed=args.seed,
-            planner=args.planner,
+def run_cli(args, resolved: settings.Settings | None = None) -> dict:
+    """``kinoplan simulate``: one episode with ``resolved`` settings (from the command line's
+    ``--config`` and flags when not given), then ``args.out``."""
+    if resolved is None:
+        resolved = settings.load(
+            args.config,
+            tree_size=args.tree_size,
             n_obstacles=args.obstacles,
             obstacle_speed=args.obstacle_speed,
-            tree_size=args.tree_size,
             clock=args.clock,
-            sections=sections,
-            progress=bar,
         )
+    online = resolved.online
+    bar = _Progress(online.max_time, f"simulate ({args.planner}, {online.clock} clock)")
+    try:
+        result = episode(seed=args.seed, planner=args.planner, sections=resolved.sections(), progress=bar)
     finally:
         bar.close()
     path = write_outputs(result, args.out)
