@@ -7,6 +7,7 @@ arguments. Messages name the argument, what was expected and what arrived.
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Any
 
 import numpy as np
@@ -53,7 +54,7 @@ def _real_array(value: Any, name: str) -> np.ndarray:
     except (TypeError, ValueError):  # e.g. ragged nested lists
         raise InvalidInputError(f"{name}: expected an array of numbers, got {describe(value)}") from None
     if raw.dtype.kind in "USVcMm" or (
-        raw.dtype.kind == "O" and any(isinstance(v, (str, bytes, complex, np.complexfloating)) for v in raw.flat)
+        raw.dtype.kind == "O" and not all(isinstance(v, (numbers.Real, np.number)) for v in raw.flat)
     ):
         raise InvalidInputError(f"{name}: expected an array of numbers, got {describe(value)}")
     try:

@@ -196,7 +196,8 @@ def _scaled_pairs(x0: np.ndarray, x1: np.ndarray, r: float):
     x0, x1 = np.broadcast_arrays(x0, x1)
     x0, x1 = x0.reshape(-1, 4), x1.reshape(-1, 4)
     half_dp = 0.5 * x1[:, :2] - 0.5 * x0[:, :2]  # exact and never overflows
-    p_max = 2.0 * np.max(np.abs(half_dp), axis=-1)  # may be inf: used only for the test
+    with np.errstate(over="ignore"):
+        p_max = 2.0 * np.max(np.abs(half_dp), axis=-1)  # may be inf: used only for the test
     v_max = np.maximum(np.max(np.abs(x0[:, 2:]), axis=-1), np.max(np.abs(x1[:, 2:]), axis=-1))
     lo, hi = 2.0**-_SCALE_BAND, 2.0**_SCALE_BAND
     moving = (p_max > 0.0) | (v_max > 0.0)
@@ -232,14 +233,17 @@ def _solve_exact(x0: np.ndarray, x1: np.ndarray, r: float) -> tuple[np.ndarray, 
     x0, x1 = np.broadcast_arrays(x0, x1)
     scaled = _scaled_pairs(x0, x1, r)
     if scaled is None:
-        return solve_tau(x0, x1, r)
+        with np.errstate(over="ignore"):  # a spurious candidate may overflow; it is never the best
+            return solve_tau(x0, x1, r)
     with np.errstate(all="ignore"):  # the extreme pairs' unscaled values are replaced below
         tau, cost = solve_tau(x0, x1, r)
     idx, s0, s1, r_s, k, _ = scaled
-    tau_s, cost_s = solve_tau(s0, s1, r_s)
+    with np.errstate(over="ignore"):
+        tau_s, cost_s = solve_tau(s0, s1, r_s)
     tau, cost = np.array(tau, dtype=np.float64).reshape(-1), np.array(cost, dtype=np.float64).reshape(-1)
-    tau[idx] = np.ldexp(tau_s, k)
-    cost[idx] = np.ldexp(cost_s, k)
+    with np.errstate(over="ignore"):  # overflow is refused just below
+        tau[idx] = np.ldexp(tau_s, k)
+        cost[idx] = np.ldexp(cost_s, k)
     bad = ~np.isfinite(tau[idx]) | ~np.isfinite(cost[idx]) | (tau[idx] <= 0.0)
     if np.any(bad):
         first = idx[np.argmax(bad)]
@@ -331,10 +335,25 @@ class DoubleIntegrator:
         tau = as_array(tau, "tau", finite=False)
         if np.any(np.isnan(tau)):
             raise InvalidInputError(f"tau: expected numbers (inf allowed), got {describe(tau)}")
+        try:
+            shape = np.broadcast_shapes(x0.shape[:-1], x1.shape[:-1], tau.shape)
+        except ValueError:
+            raise InvalidInputError(
+                f"tau: expected a shape that broadcasts with the pairs {x0.shape[:-1]} and {x1.shape[:-1]}, "
+                f"got {tau.shape}"
+            ) from None
+        x0, x1 = np.broadcast_to(x0, shape + (4,)), np.broadcast_to(x1, shape + (4,))
+        tau = np.broadcast_to(tau, shape)
         with np.errstate(all="ignore"):
-            c = cost_at(x0, x1, tau, self.r)
+            c = np.array(cost_at(x0, x1, tau, self.r), dtype=np.float64).reshape(-1)
+            scaled = _scaled_pairs(x0, x1, self.r)
+            if scaled is not None:  # extreme scales: the same exact rescaling as solve()
+                idx, s0, s1, r_s, k, _ = scaled
+                tau_s = np.ldexp(tau.reshape(-1)[idx], -k)
+                keep = tau_s > 0.0  # tau <= 0 (or below the copy's range): the kernel's answer holds
+                c[idx[keep]] = np.ldexp(cost_at(s0[keep], s1[keep], tau_s[keep], r_s[keep]), k[keep])
         # tau = inf costs inf (the kernel forms inf - inf there); overflow is inf too.
-        c = np.where(np.isinf(tau) | np.isnan(c), np.inf, c)
+        c = np.where(np.isinf(tau.reshape(-1)) | np.isnan(c), np.inf, c).reshape(shape)
         return c[()]
 
     def steer(self, x0, x1, t0: float = 0.0) -> Trajectory:
