@@ -5,11 +5,11 @@ import math
 
 import numpy as np
 import pytest
-from fuzzing import finite, fuzz, junk, positive, states
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
 import kinoplan as kp
+from fuzzing import finite, fuzz, junk, positive, states
 
 MODEL = kp.DoubleIntegrator(0.5)
 PAPER = ([2.3, -2.3, 1.0, -1.0], [0.0, 0.0, 0.0, 0.0])  # tau* = 4.84707681233 s, cost 7.4045...
