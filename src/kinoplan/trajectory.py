@@ -305,9 +305,9 @@ class Trajectory:
         h = self.edge_durations()
         if r == 0.0:
             return float(np.sum(h))
-        ua = 2.0 * self._coeffs[:, :, 2]
-        ub = ua + 6.0 * self._coeffs[:, :, 3] * h[:, None]
-        with np.errstate(over="ignore"):  # a cost beyond float64 is inf
+        with np.errstate(over="ignore", invalid="ignore"):  # a cost beyond float64 is inf
+            ua = 2.0 * self._coeffs[:, :, 2]
+            ub = ua + 6.0 * self._coeffs[:, :, 3] * h[:, None]
             effort = h * np.sum(ua * ua + ua * ub + ub * ub, axis=-1) / 3.0
             total = float(np.sum(h) + r * np.sum(effort))
         return total if not np.isnan(total) else np.inf
@@ -316,8 +316,9 @@ class Trajectory:
         """Exact ``max |u(t)|`` (Euclidean norm): ``u`` is affine per edge, so at an end."""
         h = self.edge_durations()
         ua = 2.0 * self._coeffs[:, :, 2]
-        ub = ua + 6.0 * self._coeffs[:, :, 3] * h[:, None]
-        return float(max(np.linalg.norm(ua, axis=-1).max(), np.linalg.norm(ub, axis=-1).max()))
+        ub = ua + 6.0 * (self._coeffs[:, :, 3] * h[:, None])  # c3 h first: 6 c3 alone may overflow
+        # hypot, not norm: squaring accelerations beyond 1e154 would overflow.
+        return float(max(np.hypot(ua[:, 0], ua[:, 1]).max(), np.hypot(ub[:, 0], ub[:, 1]).max()))
 
     def max_speed(self) -> float:
         """Exact ``max |v(t)|``: per edge at an end or where ``v·u = 0`` (a cubic in s)."""
@@ -330,7 +331,8 @@ class Trajectory:
     def shifted(self, dt: float) -> Trajectory:
         """The same motion, ``dt`` seconds later."""
         dt = finite_float(dt, "dt")
-        knots = self._knots + dt
+        with np.errstate(over="ignore"):  # refused just below
+            knots = self._knots + dt
         if not np.all(np.isfinite(knots)):
             raise InvalidInputError(f"dt: expected a shift that keeps the knots finite, got {dt!r}")
         return Trajectory._trusted(knots, self._coeffs)
