@@ -19,7 +19,6 @@ import numpy as np
 
 from ..online.config import OnlineConfig
 from ..online.loop import EpisodeResult, run_episode
-from ..online.planners import make_planner
 from ..sim import PAPER_GOAL, paper_config, paper_scenario
 from . import settings
 
@@ -71,10 +70,16 @@ def episode(
     # so every planner meets the same episode for the same seed.
     sim_seed, planner_seed = np.random.SeedSequence(seed).spawn(2)
     sim = paper_scenario(np.random.default_rng(sim_seed), config=sim_cfg)
-    kwargs = {"keep_tree": True} if keep_tree and planner in ("kinoplan", "static-replan") else {}
-    backend = make_planner(planner, planner_cfg, np.random.default_rng(planner_seed), **kwargs)
     goal_pose = np.array([PAPER_GOAL[0], PAPER_GOAL[1], goal_heading])
-    return run_episode(sim, goal_pose, backend, online, progress=progress)
+    return run_episode(
+        sim,
+        goal_pose,
+        planner,
+        online,
+        rng=np.random.default_rng(planner_seed),
+        keep_tree=keep_tree,
+        progress=progress,
+    )
 
 
 def write_outputs(result: EpisodeResult, out: Path) -> Path:
