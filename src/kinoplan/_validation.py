@@ -23,6 +23,7 @@ __all__ = [
     "nonnegative_float",
     "positive_float",
     "positive_int",
+    "real_number",
 ]
 
 
@@ -98,6 +99,14 @@ def as_vec2(value: Any, name: str) -> np.ndarray:
     if arr.shape != (2,):
         raise InvalidInputError(f"{name}: expected 2 numbers (x, y), got {describe(value)}")
     return arr
+
+
+def real_number(value: Any, name: str, expected: str = "a number") -> float:
+    """One real number as a float, any value (NaN and inf included); text and complex refused.
+
+    For callers with their own range check; ``expected`` words the message.
+    """
+    return _to_float(value, name, expected)
 
 
 def finite_float(value: Any, name: str) -> float:

@@ -163,7 +163,8 @@ def _scaled_pairs(x0: np.ndarray, x1: np.ndarray, r: float):
         p_max = 2.0 * np.max(np.abs(half_dp), axis=-1)  # may be inf: used only for the test
     v_max = np.maximum(np.max(np.abs(x0[:, 2:]), axis=-1), np.max(np.abs(x1[:, 2:]), axis=-1))
     lo, hi = 2.0**-_SCALE_BAND, 2.0**_SCALE_BAND
-    moving = (p_max > 0.0) | (v_max > 0.0)
+    # Equal states need no motion (tau* = 0, cost 0) at any scale: never rescaled.
+    moving = ((p_max > 0.0) | (v_max > 0.0)) & ~np.all(x0 == x1, axis=-1)
     if lo <= r <= hi:
         extreme = moving & ((p_max > hi * hi) | (v_max > hi) | ((p_max < lo * lo) & (v_max < lo)))
     else:
@@ -196,7 +197,9 @@ def _solve_exact(x0: np.ndarray, x1: np.ndarray, r: float) -> tuple[np.ndarray, 
     x0, x1 = np.broadcast_arrays(x0, x1)
     scaled = _scaled_pairs(x0, x1, r)
     if scaled is None:
-        with np.errstate(over="ignore"):  # a spurious candidate may overflow; it is never the best
+        # A spurious candidate may overflow (never the best), and equal states at any speed
+        # (forced to tau* = 0) may form inf - inf on the way.
+        with np.errstate(over="ignore", invalid="ignore"):
             return solve_tau(x0, x1, r)
     with np.errstate(all="ignore"):  # the extreme pairs' unscaled values are replaced below
         tau, cost = solve_tau(x0, x1, r)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .._validation import describe, nonnegative_float, positive_float, positive_int
+from .._validation import describe, nonnegative_float, positive_float, positive_int, real_number
 from ..errors import InvalidInputError
 
 __all__ = ["PlannerConfig"]
@@ -26,10 +26,7 @@ def _flag(value, name: str) -> bool:
 
 
 def _probability(value, name: str) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"{name}: expected a probability in [0, 1), got {describe(value)}") from None
+    out = real_number(value, name, "a probability in [0, 1)")  # text and complex refused
     if not (0.0 <= out < 1.0):
         raise InvalidInputError(f"{name}: expected a probability in [0, 1), got {out!r}")
     return out

@@ -274,6 +274,20 @@ class World:
 
     # -- clearance ---------------------------------------------------------------------
 
+    def _check_extent(self, traj: Trajectory) -> None:
+        """Refuse geometry beyond :data:`MAX_EXTENT` (the answer would overflow to inf/NaN)."""
+        with np.errstate(over="ignore", invalid="ignore"):
+            h = traj.edge_durations()[:, None, None] ** np.arange(4)
+            reach = float(np.max(np.sum(np.abs(traj.coeffs) * h, axis=-1)))
+            for ob in self.obstacles:
+                t = np.array([traj.t0, traj.t_end])
+                reach = max(reach, float(np.max(np.abs(ob.position_at(t)))) + float(np.max(ob.radius_at(t))))
+        if not reach <= MAX_EXTENT:
+            raise InvalidInputError(
+                f"traj: expected a trajectory and obstacles within {MAX_EXTENT:g} m of the origin over its times "
+                f"(clearance forms fourth powers of distances), got a reach of {reach:.3g} m"
+            )
+
     def clearance(self, traj: Trajectory) -> Clearance:
         """Smallest surface distance between robot and obstacles along ``traj``, exactly.
 
@@ -292,11 +306,18 @@ class World:
         (0.5, 2.0, 0)
         """
         traj = _check_trajectory(traj)
+        self._check_extent(traj)
         dist, time, owner = clearance_batch(traj.coeffs, traj.knots[:-1], np.diff(traj.knots), self._packed)
         if dist.size == 0 or not np.isfinite(dist).any():
             return Clearance(math.inf, traj.t0, -1)
         k = int(np.argmin(dist))
         return Clearance(float(dist[k]), float(time[k]), int(owner[k]))
+
+
+#: Largest distance from the origin [m] of a trajectory or obstacle that :meth:`World.clearance`
+#: accepts: it forms fourth powers of distances (the square of the squared-distance
+#: polynomial's derivative), which overflow float64 beyond ~1e75 m. No field is near it.
+MAX_EXTENT = 1e60
 
 
 def _check_trajectory(traj) -> Trajectory:
