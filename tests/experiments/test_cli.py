@@ -50,7 +50,7 @@ def test_simulate_reads_toml_and_rejects_unknown_keys(tmp_path):
     [
         (["simulate", "--tree-size", "0"], "expected an integer >= 1"),
         (["simulate", "--obstacle-speed", "-1"], "expected a finite number >= 0"),
-        (["simulate", "--clock", "gps"], "invalid choice"),
+        (["simulate", "--clock", "gps"], "--clock: expected one of 'sim', 'wall', got 'gps'"),
         (["simulate", "--planner", "teleport"], "planner: expected one of"),
     ],
 )

@@ -104,6 +104,8 @@ def _read_bytes(path: Path, name: str) -> bytes:
         raise InvalidInputError(f"{name}: expected a TOML file, got a missing path {str(path)!r}") from None
     except OSError as exc:
         raise InvalidInputError(f"{name}: expected a readable TOML file, got {str(path)!r} ({exc.strerror})") from None
+    except ValueError as exc:  # e.g. an embedded NUL (possible from Python, not from a shell)
+        raise InvalidInputError(f"{name}: expected a file path, got {str(path)!r} ({exc})") from None
     if stat.S_ISDIR(st.st_mode):
         raise InvalidInputError(f"{name}: expected a TOML file, got a directory {str(path)!r}")
     if not stat.S_ISREG(st.st_mode):

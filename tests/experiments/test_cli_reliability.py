@@ -1,0 +1,187 @@
+"""The command line keeps its word (issue 10, C1-C7): bad arguments end with exit code 2 and
+one line naming the argument, checked before any work; plus argv fuzzing."""
+
+import contextlib
+import io
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import kinoplan.experiments.bench as bench_mod
+import kinoplan.experiments.demo as demo_mod
+import kinoplan.experiments.episode as episode_mod
+import kinoplan.experiments.reproduce as reproduce_mod
+from fuzzing import fuzz
+from kinoplan.cli import main
+
+COMMANDS = ["simulate", "demo", "bench", "reproduce"]
+
+
+def _kinoplan(*args, cwd=None, timeout=600):
+    return subprocess.run(
+        [sys.executable, "-m", "kinoplan", *args], capture_output=True, text=True, cwd=cwd, timeout=timeout
+    )
+
+
+class _Ran(Exception):
+    """A command's work was started."""
+
+
+@contextlib.contextmanager
+def _no_work():
+    """Replace every command's work with a tripwire: a test that expects a refusal fails
+    if any work starts, and a valid command line ends at the tripwire."""
+
+    def tripwire(*args, **kwargs):
+        raise _Ran
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(demo_mod, "run", tripwire)
+        mp.setattr(episode_mod, "episode", tripwire)
+        mp.setattr(reproduce_mod, "run", tripwire)
+        mp.setattr(bench_mod, "run", tripwire)
+        yield
+
+
+def _run(argv):
+    """``main(argv)`` in-process: (exit code or "ran", stderr text)."""
+    err = io.StringIO()
+    with _no_work(), contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            code = main(argv)
+        except _Ran:
+            code = "ran"
+        except SystemExit as exc:
+            code = exc.code
+    return code, err.getvalue()
+
+
+def _bad_outs(tmp_path):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    return {
+        "existing file": (str(afile), "expected a directory (existing or new), got an existing file"),
+        "under a file": (str(afile / "sub" / "dir"), "under the file"),
+        "unwritable": ("/proc/kinoplan-out", "expected a writable directory"),  # refused even to root
+    }
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+@pytest.mark.parametrize("case", ["existing file", "under a file", "unwritable"])
+def test_bad_out_is_refused_before_any_work(tmp_path, command, case):
+    out, match = _bad_outs(tmp_path)[case]
+    code, err = _run([command, "--out", out])
+    assert code == 2, err
+    assert err.count("\n") == 1 and err.startswith(f"kinoplan {command}: --out: ") and match in err
+
+
+@pytest.mark.parametrize("command", ["simulate", "demo", "bench"])
+@pytest.mark.parametrize("seed", ["-1", "x", "1.5", ""])
+def test_bad_seed_is_refused(tmp_path, command, seed):
+    code, err = _run([command, "--seed", seed, "--out", str(tmp_path / "o")])
+    assert code == 2
+    assert err.startswith(f"kinoplan {command}: --seed: expected an integer >= 0, got") and err.count("\n") == 1
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(
+    ("make", "match"),
+    [
+        (lambda d: str(d), "got a directory"),
+        (lambda d: "/dev/zero", "got a special file"),
+        (lambda d: (d / "b.toml").write_bytes(b"\xff[planner]\n") and str(d / "b.toml"), "expected a UTF-8 text file"),
+        (lambda d: (d / "p.toml").write_text("planner = 5\n") and str(d / "p.toml"), "expected a table of settings"),
+        (lambda d: "a\x00b", "expected a file path"),
+        (lambda d: str(d / "missing.toml"), "got a missing path"),
+    ],
+)
+def test_bad_config_is_refused_before_any_work(tmp_path, make, match):
+    code, err = _run(["simulate", "--config", make(tmp_path), "--out", str(tmp_path / "o")])
+    assert code == 2 and err.startswith("kinoplan simulate: --config: ") and match in err
+    assert err.count("\n") == 1
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (["simulate", "--tree-size", "100000"], "--tree-size: expected at most 2000 nodes"),
+        (["simulate", "--tree-size", "0"], "--tree-size: expected an integer >= 1, got 0"),
+        (["simulate", "--obstacle-speed", "nan"], "--obstacle-speed: expected a finite number >= 0"),
+        (["simulate", "--obstacle-speed", "1e308"], "--obstacle-speed: expected at most 50 m/s"),
+        (["simulate", "--obstacles", "-3"], "--obstacles: expected an integer >= 0, got -3"),
+        (["simulate", "--clock", "gps"], "--clock: expected one of 'sim', 'wall', got 'gps'"),
+        (["simulate", "--planner", "teleport"], "--planner: expected one of"),
+        (["simulate", "--bogus"], "--bogus: expected an argument of `kinoplan simulate --help`"),
+        (["bench", "--episodes", "1000000"], "--episodes: expected an integer in [1, 1000], got 1000000"),
+        (["bench", "nonsense"], "suite: expected one of"),
+    ],
+)
+def test_bad_flags_give_one_line(tmp_path, args, match):
+    code, err = _run([*args, "--out", str(tmp_path / "o")])
+    assert code == 2 and match in err and err.count("\n") == 1, err
+    assert err.startswith(f"kinoplan {args[0]}: ")
+
+
+def test_good_arguments_reach_the_work(tmp_path):
+    for command in COMMANDS:
+        assert _run([command, "--out", str(tmp_path / command)])[0] == "ran"
+
+
+# -- end to end, as a user runs it ----------------------------------------------------------
+
+
+def test_subprocess_refusals_are_one_line_and_write_nothing(tmp_path):
+    (tmp_path / "afile").write_text("x")
+    for args in (["simulate", "--seed", "-1"], ["simulate", "--config", "/dev/zero"], ["demo", "--out", "afile/x"]):
+        out = _kinoplan(*args, cwd=tmp_path)
+        assert out.returncode == 2, out.stderr
+        assert out.stderr.count("\n") == 1 and "Traceback" not in out.stderr
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+def test_config_clock_holds_end_to_end(tmp_path):
+    """C1's reproducer: `[online] clock = "wall"` is what the episode reports."""
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[online]\nclock = "wall"\nmax_time = 0.3\n[sim]\nn_obstacles = 1\n')
+    out = _kinoplan("simulate", "--config", str(cfg), "--out", str(tmp_path / "o"))
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert json.loads((tmp_path / "o" / "metrics.json").read_text())["clock"] == "wall"
+
+
+def test_simulate_help_documents_memory_and_caps():
+    out = _kinoplan("simulate", "--help")
+    assert out.returncode == 0
+    text = " ".join(out.stdout.split())
+    assert "per-tick log" in text and "grows with the episode's length" in text
+    assert "capped at 2000 nodes" in text and "the flag wins" in text
+
+
+# -- fuzz ------------------------------------------------------------------------------------
+
+_tokens = st.sampled_from(
+    [
+        "simulate", "demo", "bench", "reproduce", "--seed", "--obstacles", "--obstacle-speed", "--tree-size",
+        "--clock", "--planner", "--config", "--out", "--quick", "--episodes", "--no-animation", "sim", "wall",
+        "kinoplan", "sampling", "online", "soak", "steering", "0", "1", "-1", "1e308", "nan", "inf", "-0",
+        "2001", "10000000000000000000000", "/dev/zero", "/proc/x", "/", "", "--", "-h", "=", "\x00", "é",
+    ]
+)  # fmt: skip
+
+
+@fuzz(300)
+@given(argv=st.lists(st.one_of(_tokens, st.text(max_size=6)), max_size=7))
+def test_fuzz_argv_never_tracebacks(argv):
+    """Any command line: help (0), the work (reached only when every check passed), or exit
+    code 2 with one line; never an exception."""
+    os.environ.setdefault("KINOPLAN_JIT", "1")
+    if any(a in ("-h", "--help") for a in argv) or "warmup" in argv:
+        return  # help prints many lines by design; warmup starts a compiler process
+    code, err = _run(argv)
+    assert code in (0, 2, "ran"), (code, err)
+    if code == 2:
+        assert err.count("\n") == 1 and err.startswith("kinoplan"), err
