@@ -12,7 +12,7 @@ import numpy as np
 
 from .._validation import as_states, finite_float, positive_float
 from ..errors import InvalidInputError
-from ..trajectory import Trajectory
+from ..trajectory import Trajectory, representable
 
 __all__ = ["braking_trajectory"]
 
@@ -42,6 +42,13 @@ def braking_trajectory(state, t0: float = 0.0, decel: float = 3.0, hold: float =
     c = np.zeros((2, 2, 4))
     c[0, :, 0] = state[:2]
     c[0, :, 1] = state[2:]
-    c[0, :, 2] = -0.5 * decel * state[2:] / speed
-    c[1, :, 0] = state[:2] + 0.5 * state[2:] * t_stop  # distance v^2 / (2a) along v
-    return Trajectory._trusted(np.array([t0, t0 + t_stop, t0 + t_stop + hold]), c)
+    with np.errstate(over="ignore"):  # refused just below
+        c[0, :, 2] = -0.5 * decel * (state[2:] / speed)
+        c[1, :, 0] = state[:2] + 0.5 * state[2:] * t_stop  # distance v^2 / (2a) along v
+        knots = np.array([t0, t0 + t_stop, t0 + t_stop + hold])
+    if not (np.all(np.isfinite(knots)) and np.all(representable(c, np.diff(knots)))):
+        raise InvalidInputError(
+            f"state: expected a state whose braking motion float64 can hold (v^2 / (2 decel) finite), "
+            f"got {state.tolist()} with decel={decel!r}"
+        )
+    return Trajectory._trusted(knots, c)
