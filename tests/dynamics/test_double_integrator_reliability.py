@@ -42,6 +42,9 @@ def test_arrival_time_is_exact_at_any_scale(k):
         ([0, 0, 1e300, 0], [0, 0, 0, 0], 2 * math.sqrt(0.5) * 1e300),
         ([1e51, 0, 0, 0], [0, 0, 0, 0], (36 * 0.5) ** 0.25 * math.sqrt(1e51)),  # the position reproducer
         ([1e300, 0, 0, 0], [-1e300, 0, 0, 0], (36 * 0.5) ** 0.25 * math.sqrt(2e300)),
+        # x1 - x0 overflows float64 (2e308), tau* does not; and the smallest subnormal step
+        ([1e308, 0, 0, 0], [-1e308, 0, 0, 0], (36 * 0.5) ** 0.25 * math.sqrt(1e308) * math.sqrt(2.0)),
+        ([0, 5e-324, 0, 0], [0, 0, 0, 0], (36 * 0.5) ** 0.25 * math.sqrt(5e-324)),
     ],
 )
 def test_huge_pairs_match_closed_forms(x0, x1, tau):
@@ -50,14 +53,15 @@ def test_huge_pairs_match_closed_forms(x0, x1, tau):
     got, cost = MODEL.solve(x0, x1)
     assert float(got) == pytest.approx(tau, rel=1e-12)
     assert math.isfinite(float(cost)) and float(cost) >= float(got)
-    if abs(x0[2]) * tau > 1e300:  # the path itself (v tau ~ 1e600 m) is beyond float64
+    dp = max(abs(a - b) for a, b in zip(x0[:2], x1[:2]))
+    if abs(x0[2]) * tau > 1e300 or dp > 1e307:  # the cubic's terms (v tau, 3 dp) overflow
         with pytest.raises(kp.InvalidInputError, match="steering cubic"):
             MODEL.steer(x0, x1)
         return
     traj = MODEL.steer(x0, x1)
     assert traj.duration == pytest.approx(tau, rel=1e-12)
-    scale = max(abs(v) for v in x0 + x1)
-    np.testing.assert_allclose(traj.end[2:], np.asarray(x1[2:], float), atol=1e-12 * scale)
+    speed = dp / tau + max(abs(v) for v in x0[2:] + x1[2:])  # the edge's speed scale
+    np.testing.assert_allclose(traj.end[2:], np.asarray(x1[2:], float), atol=1e-12 * speed)
 
 
 def test_unrepresentable_answer_raises_invalid_input():

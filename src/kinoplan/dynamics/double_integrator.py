@@ -158,9 +158,9 @@ def _scaled_pairs(x0: np.ndarray, x1: np.ndarray, r: float):
     """
     x0, x1 = np.broadcast_arrays(x0, x1)
     x0, x1 = x0.reshape(-1, 4), x1.reshape(-1, 4)
-    half_dp = 0.5 * x1[:, :2] - 0.5 * x0[:, :2]  # exact and never overflows
     with np.errstate(over="ignore"):
-        p_max = 2.0 * np.max(np.abs(half_dp), axis=-1)  # may be inf: used only for the test
+        dp = x1[:, :2] - x0[:, :2]  # exact, subnormals included, unless it overflows (then inf)
+    p_max = np.max(np.abs(dp), axis=-1)
     v_max = np.maximum(np.max(np.abs(x0[:, 2:]), axis=-1), np.max(np.abs(x1[:, 2:]), axis=-1))
     lo, hi = 2.0**-_SCALE_BAND, 2.0**_SCALE_BAND
     # Equal states need no motion (tau* = 0, cost 0) at any scale: never rescaled.
@@ -172,16 +172,20 @@ def _scaled_pairs(x0: np.ndarray, x1: np.ndarray, r: float):
     if not np.any(extreme):
         return None
     idx = np.flatnonzero(extreme)
-    hd, v0, v1 = half_dp[idx], x0[idx, 2:], x1[idx, 2:]
+    v0, v1 = x0[idx, 2:], x1[idx, 2:]
+    # Where the difference overflows, use half of it (exact then: no subnormals involved).
+    over = ~np.isfinite(dp[idx])
+    hd = np.where(over, 0.5 * x1[idx, :2] - 0.5 * x0[idx, :2], dp[idx])
+    shift = np.where(over, 1, 0)
     lr = math.log2(r)
     with np.errstate(divide="ignore"):
-        lp = np.log2(np.max(np.abs(hd), axis=-1)) + 1.0
+        lp = np.log2(np.max(np.abs(hd), axis=-1)) + np.any(over, axis=-1)  # log2 max |Δp|
         lv = np.log2(np.maximum(np.max(np.abs(v0), axis=-1), np.max(np.abs(v1), axis=-1)))
     k = np.rint(np.maximum(0.5 * lp + 0.25 * lr, lv + 0.5 * lr)).astype(np.int64)
     j = np.rint(2.0 * k - 0.5 * lr).astype(np.int64)
     s0 = np.zeros(hd.shape[:-1] + (4,))
     s1 = np.zeros(hd.shape[:-1] + (4,))
-    s1[..., :2] = np.ldexp(hd, (1 - j)[..., None])
+    s1[..., :2] = np.ldexp(hd, shift - j[..., None])
     s0[..., 2:] = np.ldexp(v0, (k - j)[..., None])
     s1[..., 2:] = np.ldexp(v1, (k - j)[..., None])
     r_s = np.ldexp(r, 2 * j - 4 * k)
