@@ -70,10 +70,14 @@ def run(
         from . import bench_orca_world
 
         results["orca-world"] = bench_orca_world.run(out, episodes=min(episodes, 4) if quick else episodes, seed=seed)
-    if suite == "soak":
+    if suite == "soak":  # not part of "all": it measures memory over a long run, not speed
         from . import bench_soak
 
-        results["soak"] = bench_soak.run(out, minutes=2.0 if quick else 60.0)
+        results["soak"] = bench_soak.run(out, plans=1_000 if quick else 10_000, seed=seed)
+    if suite == "soak-drive":  # an hour of simulated driving through one Navigator
+        from . import bench_soak_drive
+
+        results["soak-drive"] = bench_soak_drive.run(out, minutes=2.0 if quick else 60.0, seed=seed)
     return results
 
 

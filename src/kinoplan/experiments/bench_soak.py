@@ -1,17 +1,20 @@
-"""``kinoplan bench soak``: memory over a long drive through the Navigator.
+"""Soak benchmark: many plans in one process, resident memory sampled as they run.
 
-An hour of simulated driving (60 Hz, goals alternating between the corners, 8 robots
-bouncing about the field at constant speeds) through one :class:`kinoplan.Navigator`,
-sampling the process's resident memory every simulated minute. The runtime keeps only
-bounded state (the newest plan records, a bounded latency window, tracks that are
-forgotten), so after warm-up the resident set should stay flat; episode logs are the
-front end's business and are not kept here.
+A robot replans at 3 Hz for a whole match (~3 000 plans per half) in one process, so
+any per-plan leak (a cache that grows, trees kept alive by a reference) would show as a
+rising resident set size (RSS). This suite runs ``plans`` paper-sized plans (75 nodes,
+8 moving robots, a fresh random start and goal each, the previous plan reused as a seed
+as online) and prints RSS every tenth of the way. It measures; it never passes or fails.
+Reported by the reliability probe: 10 000 plans, RSS 145 -> 147 MB.
+
+Run: ``kinoplan bench soak [--quick]`` (``--quick``: 1 000 plans).
 """
 
 from __future__ import annotations
 
 import json
-import os
+import resource
+import sys
 import time
 from pathlib import Path
 
@@ -21,60 +24,65 @@ __all__ = ["rss_mb", "run"]
 
 
 def rss_mb() -> float:
-    """Resident set size of this process [MB] (Linux /proc; 0 elsewhere)."""
+    """Current resident set size [MB] (``/proc/self/statm``; peak RSS where there is no /proc)."""
     try:
-        with open("/proc/self/statm") as f:
-            pages = int(f.read().split()[1])
-    except OSError:  # pragma: no cover - not Linux
-        return 0.0
-    return pages * os.sysconf("SC_PAGE_SIZE") / 1e6
+        with open("/proc/self/statm") as fh:
+            pages = int(fh.read().split()[1])
+        return pages * resource.getpagesize() / 1e6
+    except (OSError, ValueError, IndexError):  # pragma: no cover - not Linux
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        return peak / 1e6 if sys.platform == "darwin" else peak / 1e3
 
 
-def run(out_dir, *, minutes: float = 60.0, seed: int = 0, warmup_minutes: float = 5.0) -> dict:
+def run(out_dir, *, plans: int = 10_000, seed: int = 0, progress: bool = True) -> dict:
+    """Run ``plans`` plans and write ``bench_soak.json`` (RSS samples [MB] and plan times)."""
     import kinoplan as kp
 
-    dt = 1.0 / 60.0
     rng = np.random.default_rng(seed)
     field = kp.Field.msl()
-    half = np.array([field.length, field.width]) / 2.0 - 0.5
-    obs_p = rng.uniform(-half, half, (8, 2))
-    ang = rng.uniform(-np.pi, np.pi, 8)
-    obs_v = 1.2 * np.column_stack([np.cos(ang), np.sin(ang)])
-    corners = [np.array([-8.0, -5.0, 0.0]), np.array([8.0, 5.0, 0.0])]
-    pose, vel = corners[0].copy(), np.zeros(3)
-    samples = []
-    wall = time.perf_counter()
-    with kp.Navigator(field=field, rng=seed) as nav:
-        goal = 1
-        nav.set_goal(corners[goal])
-        ticks = round(minutes * 60.0 / dt)
-        for k in range(ticks):
-            t = k * dt
-            rows = np.column_stack([obs_p, obs_v, np.full(8, 0.25)])
-            cmd = nav.update(t, pose, vel, rows)
-            vel = cmd.world.copy()
-            pose = pose + vel * dt
-            obs_p = obs_p + obs_v * dt
-            bounce = np.abs(obs_p) > half
-            obs_v[bounce] *= -1.0
-            if cmd.status is kp.NavStatus.ARRIVED:
-                goal = 1 - goal
-                nav.set_goal(corners[goal])
-            if k % round(60.0 / dt) == 0:
-                samples.append((t / 60.0, rss_mb()))
-    after = [mb for m, mb in samples if m >= warmup_minutes] or [samples[-1][1]]
-    res = {
-        "simulated_minutes": minutes,
-        "wall_s": time.perf_counter() - wall,
-        "rss_mb": samples,
-        "growth_after_warmup_mb": float(max(after) - min(after)),
+    config = kp.PlannerConfig(tree_size=75, goal_bias=0.1, r=0.5)
+
+    def world():
+        obstacles = [
+            kp.MovingCircle(rng.uniform((-9.0, -6.0), (9.0, 6.0)), rng.uniform(-1.5, 1.5, 2), 0.25) for _ in range(8)
+        ]
+        return kp.World(obstacles=obstacles, field=field, robot_radius=0.25)
+
+    kp.plan(world(), [-8.0, -5.0, 0.0, 0.0], [8.0, 5.0, 0.0, 0.0], config=config, rng=0)  # compile first
+    samples = [(0, rss_mb())]
+    every = max(1, plans // 10)
+    statuses: dict[str, int] = {}
+    times = np.empty(plans)
+    previous = None
+    tick = time.perf_counter()
+    for i in range(plans):
+        start = np.concatenate([rng.uniform((-9.0, -6.0), (9.0, 6.0)), rng.uniform(-1.0, 1.0, 2)])
+        goal = np.concatenate([rng.uniform((-9.0, -6.0), (9.0, 6.0)), [0.0, 0.0]])
+        t = time.perf_counter()
+        res = kp.plan(world(), start, goal, config=config, rng=int(rng.integers(2**31)), previous=previous)
+        times[i] = time.perf_counter() - t
+        statuses[res.status.name] = statuses.get(res.status.name, 0) + 1
+        previous = res if res else None
+        if (i + 1) % every == 0 or i + 1 == plans:
+            samples.append((i + 1, rss_mb()))
+            if progress:
+                print(f"  soak: {i + 1:6d} plans, RSS {samples[-1][1]:7.1f} MB", flush=True)
+    wall = time.perf_counter() - tick
+    result = {
+        "plans": plans,
+        "rss_mb": [{"plans": n, "rss_mb": round(m, 2)} for n, m in samples],
+        "rss_growth_mb": round(samples[-1][1] - samples[1][1], 2) if len(samples) > 2 else 0.0,
+        "plan_ms_median": float(np.median(times)) * 1e3,
+        "plan_ms_p99": float(np.percentile(times, 99)) * 1e3,
+        "statuses": statuses,
+        "wall_s": wall,
     }
     print(
-        f"soak: {minutes:g} simulated minutes through one Navigator in {res['wall_s']:.0f} s; "
-        f"RSS {samples[0][1]:.0f} -> {samples[-1][1]:.0f} MB, growth after {warmup_minutes:g} min warm-up "
-        f"{res['growth_after_warmup_mb']:.1f} MB"
+        f"soak: {plans} plans in {wall:.1f} s, RSS {samples[0][1]:.1f} -> {samples[-1][1]:.1f} MB "
+        f"(growth after the first tenth {result['rss_growth_mb']:+.1f} MB), plan median "
+        f"{result['plan_ms_median']:.2f} ms, p99 {result['plan_ms_p99']:.2f} ms"
     )
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "soak.json").write_text(json.dumps(res, indent=2))
-    return res
+    (out / "bench_soak.json").write_text(json.dumps(result, indent=2))
+    return result
