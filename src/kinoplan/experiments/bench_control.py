@@ -48,13 +48,20 @@ def run(out_dir: str | Path, *, seeds=(1, 2), rounds: int = 2) -> dict:
     from .episode import episode
 
     rows: dict[str, list] = {"bare ticker": [], "loop, planner process": [], "loop, planner thread": []}
+    updates: dict[str, list] = {"loop, planner process": [], "loop, planner thread": []}
     for _ in range(rounds):
         for seed in seeds:
             for label, proc in (("loop, planner process", True), ("loop, planner thread", False)):
                 res = episode(seed=seed, clock="wall", sections={"online": OnlineConfig(planner_process=proc)})
                 rows[label].append(res.lateness_ms)
+                updates[label].append(res.update_ms)
                 rows["bare ticker"].append(bare_ticker(res.t[-1] if res.t.size else 5.0))
     out = {label: _summary(np.concatenate(parts)) for label, parts in rows.items()}
+    for label, parts in updates.items():
+        u = np.concatenate(parts)
+        out[label]["update_median_ms"] = float(np.median(u))
+        out[label]["update_p99_ms"] = float(np.percentile(u, 99))
+        out[label]["p99_above_bare_ms"] = out[label]["p99_ms"] - out["bare ticker"]["p99_ms"]
     print(
         f"{'control loop (60 Hz, wall clock)':32s} {'ticks':>6s} {'median':>8s} {'p99':>8s} {'max':>8s} {'>2 ms':>7s}"
     )
@@ -62,6 +69,12 @@ def run(out_dir: str | Path, *, seeds=(1, 2), rounds: int = 2) -> dict:
         print(
             f"{label:32s} {s['ticks']:6d} {s['median_ms']:8.3f} {s['p99_ms']:8.2f} {s['max_ms']:8.1f} "
             f"{100 * s['late_over_2ms']:6.1f}%"
+        )
+    print(f"{'Navigator.update() on the control thread':42s} {'median':>8s} {'p99':>8s}  p99 lateness above bare")
+    for label in updates:
+        s = out[label]
+        print(
+            f"{label:42s} {s['update_median_ms']:8.3f} {s['update_p99_ms']:8.3f}  {s['p99_above_bare_ms']:+.2f} ms"
         )
     out_path = Path(out_dir)
     out_path.mkdir(parents=True, exist_ok=True)

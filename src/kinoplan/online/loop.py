@@ -50,6 +50,7 @@ class EpisodeResult:
     lateness_ms: np.ndarray = field(default_factory=lambda: np.zeros(0))
     robot_radius: float = 0.25
     statuses: list[NavStatus] = field(default_factory=list)
+    update_ms: np.ndarray = field(default_factory=lambda: np.zeros(0))  # time inside update() per tick
 
 
 def _stats(values) -> dict:
@@ -288,6 +289,7 @@ class _Runner:
             lateness_ms=lateness,
             robot_radius=float(sim.config.robot_radius),
             statuses=self.statuses,
+            update_ms=np.asarray(self.update_ms),
         )
 
 

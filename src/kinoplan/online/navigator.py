@@ -355,6 +355,7 @@ class Navigator:
         self._arrived = False
         self._rows = np.zeros((0, 5))
         self._pursuers = np.zeros(0, dtype=bool)
+        self._accels = self._top = None
         self._latencies: list[float] = []  # wall clock: request-to-reply [s], caller's clock
         self.last_plan: PlanRecord | None = None
         #: The newest plan cycles (bounded, so an hour of driving keeps memory flat).
@@ -489,6 +490,10 @@ class Navigator:
         self._pursuers = (
             self._obs.pursuing(ids) if self.config.prediction == "pursuit" else np.zeros(len(ids), dtype=bool)
         )
+        if self.config.prediction == "pursuit":  # the runtime's own model: pursuit, turning, constant velocity
+            self._accels, self._top = self._obs.accelerations(ids), self._obs.top_speeds(ids)
+        else:
+            self._accels = self._top = None
         dt = self.config.control_dt if self._t_prev is None else t - self._t_prev
         self._t_prev = t
         state = np.array([pose[0], pose[1], velocity[0], velocity[1]])
@@ -609,6 +614,8 @@ class Navigator:
             target=target,
             t0=t,
             horizon=max(3.0, self.config.horizon_check + 1.0),
+            accelerations=self._accels,
+            top_speeds=self._top,
         )
 
     def _planning_world(self, world_bare: World) -> World:
@@ -704,6 +711,18 @@ class Navigator:
         if not reply.solved and reply.status == "NO_SOLUTION" and cfg.retry_effort != 1.0:
             again = self._ask(replace(request, effort=cfg.retry_effort))
             reply = replace(again, compute_ms=again.compute_ms + reply.compute_ms)
+        if (
+            not reply.solved
+            and reply.status == "NO_SOLUTION"
+            and cfg.evasion
+            and request.world is not flight.world_bare
+        ):
+            # Boxed in by the margins and growth: a plan against the bare prediction still
+            # beats a blind swerve (it is checked against every robot where it will be).
+            bare = inflate(flight.world_bare, 0.5 * cfg.safety_margin, 0.0, 0.0)
+            again = self._ask(replace(request, world=bare))
+            if again.solved:
+                reply = replace(again, status=f"BARE:{again.status}", compute_ms=again.compute_ms + reply.compute_ms)
         if not reply.solved and reply.status in ("INVALID_START", "INVALID_GOAL"):
             again = self._ask(replace(request, world=flight.world_bare))
             reply = replace(again, compute_ms=again.compute_ms + reply.compute_ms)
@@ -800,6 +819,7 @@ class Navigator:
                 max_accel=self.limits.max_accel * cfg.accel_reserve,
                 duration=cfg.horizon_check,
                 heading=heading,
+                speeds=(1.0, 0.5),
             ):
                 out.append((Action.DODGE, traj))
         return out

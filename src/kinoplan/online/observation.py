@@ -14,7 +14,7 @@ runtime predicts it with :func:`kinoplan.online.prediction.pursuit_path` instead
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -30,6 +30,8 @@ class _Track:
     pursuit: float = 0.0  # exponential average of the pursuit indicator, in [0, 1]
     seen: int = 1
     t_score: float | None = None
+    accel: np.ndarray = field(default_factory=lambda: np.zeros(2))  # smoothed dv/dt [m/s²]
+    top_speed: float = 0.0  # the fastest it has been seen to move [m/s]
 
 
 class ObstacleTracker:
@@ -48,6 +50,8 @@ class ObstacleTracker:
         Time constant [s] of the pursuit score's average.
     pursuit_range : float
         Robots farther than this [m] are never scored as pursuers.
+    accel_time : float
+        Time constant [s] of the acceleration estimate's average.
 
     Examples
     --------
@@ -67,12 +71,14 @@ class ObstacleTracker:
         forget_after: float = 0.5,
         pursuit_time: float = 0.4,
         pursuit_range: float = 6.0,
+        accel_time: float = 0.15,
     ):
         self.q = float(accel_noise) ** 2
         self.r = float(position_noise) ** 2
         self.forget_after = float(forget_after)
         self.pursuit_time = float(pursuit_time)
         self.pursuit_range = float(pursuit_range)
+        self.accel_time = float(accel_time)
         self._tracks: dict[int, _Track] = {}
 
     def reset(self) -> None:
@@ -123,15 +129,19 @@ class ObstacleTracker:
                 if tr is None:
                     tr = self._tracks[oid] = _Track(x=x, P=np.zeros((2, 2)), t=t, radius=float(radii[k]))
                 else:
+                    self._fold_accel(tr, tr.x[2:], x[2:], t - tr.t)
                     tr.x, tr.t, tr.seen = x, t, tr.seen + 1
             elif tr is None or t - tr.t > self.forget_after:
                 # A new id: position known, velocity unknown (prior: standing, σ = 2 m/s).
                 x = np.array([z[0], z[1], 0.0, 0.0])
                 tr = self._tracks[oid] = _Track(x=x, P=np.diag([self.r, 4.0]), t=t, radius=float(radii[k]))
             elif t > tr.t:
+                v_before, dt = tr.x[2:].copy(), t - tr.t
                 self._filter(tr, t, z)
+                self._fold_accel(tr, v_before, tr.x[2:], dt)
                 tr.seen += 1
             tr.radius = float(radii[k])
+            tr.top_speed = max(tr.top_speed, float(np.hypot(tr.x[2], tr.x[3])))
             rows[k, :4] = tr.x
             rows[k, 4] = tr.radius
             if robot_xy is not None:
@@ -140,6 +150,27 @@ class ObstacleTracker:
         for oid in stale:
             del self._tracks[oid]
         return rows
+
+    def _fold_accel(self, tr: _Track, v_old: np.ndarray, v_new: np.ndarray, dt: float) -> None:
+        """Exponential average (time constant ``accel_time``) of the velocity's rate of change."""
+        if dt <= 0.0:
+            return
+        raw = (np.asarray(v_new, dtype=np.float64) - v_old) / dt
+        w = 1.0 - math.exp(-dt / self.accel_time)
+        tr.accel = tr.accel + w * (raw - tr.accel)
+
+    def accelerations(self, ids) -> np.ndarray:
+        """(K, 2) smoothed accelerations [m/s²] of ``ids`` (zeros for unknown ids)."""
+        out = np.zeros((len(ids), 2))
+        for k, oid in enumerate(ids):
+            tr = self._tracks.get(int(oid))
+            if tr is not None:
+                out[k] = tr.accel
+        return out
+
+    def top_speeds(self, ids) -> np.ndarray:
+        """(K,) the fastest each of ``ids`` has been seen to move [m/s]."""
+        return np.array([getattr(self._tracks.get(int(oid)), "top_speed", 0.0) for oid in ids])
 
     def _score_pursuit(self, tr: _Track, robot_xy, t: float) -> None:
         dx, dy = robot_xy[0] - tr.x[0], robot_xy[1] - tr.x[1]

@@ -25,7 +25,7 @@ from ..world.field import Field
 from ..world.obstacles import MovingCircle, TrajectoryObstacle
 from ..world.world import World
 
-__all__ = ["inflate", "observed_world", "pursuit_path"]
+__all__ = ["inflate", "observed_world", "pursuit_path", "turning_path"]
 
 
 def pursuit_path(
@@ -68,6 +68,25 @@ def pursuit_path(
     return Trajectory.from_states(states, times)
 
 
+def turning_path(row: np.ndarray, accel: np.ndarray, top_speed: float, *, accel_time: float = 1.0) -> Trajectory:
+    """A robot seen accelerating keeps its acceleration ``accel`` (2,) [m/s²] for up to
+    ``accel_time`` seconds or until its speed reaches ``top_speed`` [m/s], then drives on
+    at constant velocity: a braking or turning robot (a crosser turning back, a wanderer
+    heading for a new target) is predicted where it is going, not along its old line."""
+    p0, v0, a = np.asarray(row[:2], float), np.asarray(row[2:4], float), np.asarray(accel, float)
+    # The first time |v0 + a s| reaches top_speed, if before accel_time.
+    aa, bb, cc = a @ a, 2.0 * (v0 @ a), v0 @ v0 - top_speed * top_speed
+    t1 = accel_time
+    if aa > 0.0 and cc < 0.0:
+        t1 = min(t1, (-bb + math.sqrt(bb * bb - 4.0 * aa * cc)) / (2.0 * aa))
+    t1 = max(t1, 1e-3)
+    p1, v1 = p0 + v0 * t1 + 0.5 * a * t1 * t1, v0 + a * t1
+    c = np.zeros((2, 2, 4))
+    c[0, :, 0], c[0, :, 1], c[0, :, 2] = p0, v0, 0.5 * a
+    c[1, :, 0], c[1, :, 1] = p1, v1
+    return Trajectory._trusted(np.array([0.0, t1, t1 + 1e4]), c)
+
+
 def observed_world(
     rows: np.ndarray,
     field: Field,
@@ -77,17 +96,26 @@ def observed_world(
     target: Trajectory | None = None,
     t0: float = 0.0,
     horizon: float = 3.0,
+    accelerations: np.ndarray | None = None,
+    top_speeds: np.ndarray | None = None,
+    min_accel: float = 0.5,
 ) -> World:
     """The world of one observation: ``rows`` (K, 5) ``x, y, vx, vy, radius``.
 
     Rows flagged in ``pursuers`` are predicted by :func:`pursuit_path` against ``target``
-    (the reference the robot drives, absolute time base, observation at ``t0``); the
-    others move at constant velocity.
+    (the reference the robot drives, absolute time base, observation at ``t0``); rows whose
+    ``accelerations`` (K, 2) exceed ``min_accel`` [m/s²] by :func:`turning_path` (up to
+    their ``top_speeds``, at least their current speed); the others move at constant
+    velocity (paper eqs. 3-4).
     """
     obstacles = []
     for k, row in enumerate(rows):
         if pursuers is not None and target is not None and pursuers[k]:
             path = pursuit_path(row, target, t0, horizon)
+            obstacles.append(TrajectoryObstacle(path, float(row[4])))
+        elif accelerations is not None and float(np.hypot(*accelerations[k])) > min_accel:
+            cap = max(float(np.hypot(row[2], row[3])), 0.0 if top_speeds is None else float(top_speeds[k]))
+            path = turning_path(row, accelerations[k], cap)
             obstacles.append(TrajectoryObstacle(path, float(row[4])))
         else:
             obstacles.append(MovingCircle((row[0], row[1]), (row[2], row[3]), float(row[4])))

@@ -84,9 +84,18 @@ DODGE_ANGLES = tuple(math.pi * f for f in (0.5, -0.5, 0.25, -0.25, 0.75, -0.75, 
 
 
 def dodges(
-    state: np.ndarray, t0: float, *, max_speed: float, max_accel: float, duration: float, heading: float | None = None
+    state: np.ndarray,
+    t0: float,
+    *,
+    max_speed: float,
+    max_accel: float,
+    duration: float,
+    heading: float | None = None,
+    speeds=(1.0,),
 ) -> list[Trajectory]:
-    """Maximum-acceleration swerves from ``state`` at ``t0`` (see the module docstring).
+    """Maximum-acceleration swerves from ``state`` at ``t0`` (see the module docstring):
+    towards a velocity of ``f · max_speed`` in each of :data:`DODGE_ANGLES`, for every
+    fraction ``f`` in ``speeds``.
 
     ``heading`` [rad] is the direction the angles are measured from; by default the
     direction of motion (or +x when standing).
@@ -95,10 +104,20 @@ def dodges(
     if heading is None:
         heading = math.atan2(v[1], v[0]) if float(np.hypot(*v)) > 1e-6 else 0.0
     out = []
-    for angle in DODGE_ANGLES:
-        d = np.array([math.cos(heading + angle), math.sin(heading + angle)])
-        out.append(_accelerate(state, t0, max_speed * d, max_accel, duration))
+    for f in speeds:
+        for angle in DODGE_ANGLES:
+            d = np.array([math.cos(heading + angle), math.sin(heading + angle)])
+            out.append(_accelerate(state, t0, f * max_speed * d, max_accel, duration))
     return out
+
+
+def _sampled_clearance(world: World, traj: Trajectory, step: float = 0.05) -> float:
+    """Smallest surface distance to the obstacles at samples ``step`` apart [m] (a
+    preference between candidates that all collide, not a safety certificate)."""
+    n = max(2, math.ceil(traj.duration / step) + 1)
+    ts = np.linspace(traj.t0, traj.t_end, n)
+    d = world.surface_distances(traj.state(ts), ts)
+    return float(d.min()) if d.size else math.inf
 
 
 def choose(
@@ -106,14 +125,19 @@ def choose(
 ) -> tuple[int, float]:
     """Index of the best candidate and its first contact against ``world_bare`` [s or inf].
 
-    Worlds share the candidates' time base (``t = 0`` at the observation).
+    Ranking: clear of the planning prediction, then clear of the bare one; among those
+    that collide, the one that keeps the most clearance (the least penetration, sampled),
+    then the latest first contact; ties keep the candidates' order. Worlds share the
+    candidates' time base (``t = 0`` at the observation).
     """
     best, best_key, best_contact = 0, None, math.inf
     for i, (_action, traj) in enumerate(candidates):
         probe = extend(traj, horizon_end)
         contact = world_bare.first_contact(probe)
-        margin_clear = math.isinf(contact) and math.isinf(world_planning.first_contact(probe))
-        key = (margin_clear, math.isinf(contact), contact, -i)
+        clear = math.isinf(contact)
+        margin_clear = clear and math.isinf(world_planning.first_contact(probe))
+        depth = 0.0 if clear else round(_sampled_clearance(world_bare, probe), 3)
+        key = (margin_clear, clear, depth, contact, -i)
         if best_key is None or key > best_key:
             best, best_key, best_contact = i, key, contact
     return best, best_contact
