@@ -287,8 +287,9 @@ class Navigator:
     >>> import numpy as np, kinoplan as kp
     >>> with kp.Navigator(rng=0) as nav:
     ...     nav.set_goal([2.0, 0.0, 0.0])
-    ...     cmd = nav.update(0.0, pose=[0.0, 0.0, 0.0], velocity=[0.0, 0.0, 0.0],
-    ...                      obstacles=np.array([[1.0, 3.0, 0.0, -0.5, 0.25]]))
+    ...     for k in range(6):   # the first plan takes effect plan_latency (50 ms) later
+    ...         cmd = nav.update(k / 60, pose=[0.0, 0.0, 0.0], velocity=[0.0, 0.0, 0.0],
+    ...                          obstacles=np.array([[1.0, 3.0, 0.0, -0.5, 0.25]]))
     >>> cmd.status, cmd.body.shape
     (<NavStatus.DRIVING: 'driving'>, (3,))
     """
