@@ -67,12 +67,20 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--quick", action="store_true")
     b.add_argument("--episodes", type=_positive_int, default=20)
     b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--scheduler", default=None, help="bench online on a Dask cluster, tcp://HOST:PORT")
+
+    w = sub.add_parser("sweep", help="seeded episodes over a grid of settings; resumable, local or Dask")
+    w.add_argument("--config", type=Path, required=True, help="sweep TOML: [sweep], [grid] and/or [[list]]")
+    w.add_argument("--scheduler", default=None, help="a Dask scheduler tcp://HOST:PORT (default: local processes)")
+    w.add_argument("--workers", type=_positive_int, default=None, help="local worker processes (default: cores)")
+    w.add_argument("--out", type=Path, default=None, help="output folder (default: [sweep] output)")
+    w.add_argument("--no-plots", action="store_true", help="skip sweep.png")
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    if args.command in ("bench", "reproduce"):
+    if args.command in ("bench", "reproduce", "sweep"):
         # Benchmarks measure compiled speed: compile even on a cold cache (see kinoplan._jit).
         import os
 
@@ -101,7 +109,13 @@ def main(argv: list[str] | None = None) -> int:
         elif args.command == "bench":
             from .experiments.bench import run as run_bench
 
-            run_bench(args.suite, args.out, quick=args.quick, episodes=args.episodes, seed=args.seed)
+            run_bench(
+                args.suite, args.out, quick=args.quick, episodes=args.episodes, seed=args.seed, scheduler=args.scheduler
+            )
+        elif args.command == "sweep":
+            from .experiments.sweep import run_cli as run_sweep
+
+            run_sweep(args)
     except InvalidInputError as exc:
         print(f"kinoplan {args.command}: {exc}", file=sys.stderr)
         return 2

@@ -7,8 +7,8 @@ replanning at 10 Hz, which its speed allows.
 Each episode is the paper's corner-to-corner crossing among 8 moving robots (up to
 1.5 m/s; crossing, wandering and chasing behaviours), seeded so that every planner meets
 exactly the same obstacles. All planners run behind the same tracker, simulator and
-online loop (sim clock), so the comparison is of the planners alone. Episodes run in a
-process pool on all cores with a progress bar.
+online loop (sim clock), so the comparison is of the planners alone. Episodes run on
+local worker processes (all cores) or a Dask cluster (``--scheduler``), with a progress bar.
 
 Writes ``online.json`` (one row per planner), ``online_episodes.json`` (every episode),
 ``online.md`` (a Markdown table) and ``online.png`` (distributions).
@@ -17,9 +17,7 @@ Writes ``online.json`` (one row per planner), ``online_episodes.json`` (every ep
 from __future__ import annotations
 
 import json
-import os
 import sys
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
@@ -132,14 +130,22 @@ def run(
     seed: int = 0,
     planners=PLANNER_NAMES,
     workers: int | None = None,
+    scheduler: str | None = None,
     progress: bool = True,
     plots: bool = True,
 ) -> list[dict]:
-    """Run ``episodes`` seeded episodes per planner; write and return the summary rows."""
+    """Run ``episodes`` seeded episodes per planner; write and return the summary rows.
+
+    Episodes run on local worker processes (``workers``, default all cores), or on the
+    Dask cluster at ``scheduler`` (``"tcp://HOST:PORT"``, the ``dask`` extra): see
+    :mod:`kinoplan.experiments.executors`. Either way the same seeds give the same
+    episodes.
+    """
+    from .executors import make_executor
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     jobs = [(p, seed + i) for i in range(episodes) for p in planners]
-    workers = workers or os.cpu_count() or 1
     bar = None
     if progress:
         try:
@@ -149,10 +155,9 @@ def run(
         except ImportError:  # pragma: no cover
             bar = None
     results: list[dict] = []
-    with ProcessPoolExecutor(max_workers=workers, initializer=_warm) as pool:
-        futures = [pool.submit(_one, p, s) for p, s in jobs]
-        for fut in as_completed(futures):
-            results.append(fut.result())
+    with make_executor(scheduler, workers=workers, initializer=_warm) as executor:
+        for _, row in executor.map_unordered(_one, jobs):
+            results.append(row)
             if bar is not None:
                 bar.update(1)
     if bar is not None:

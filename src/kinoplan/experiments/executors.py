@@ -330,7 +330,7 @@ class DaskExecutor:
             futures = [self._client.submit(fn, pure=False) for _ in tasks]
         index = {f.key: i for i, f in enumerate(futures)}
         try:
-            for fut in as_completed(futures):
+            for fut in as_completed(futures, loop=self._client.loop):
                 i = index[fut.key]
                 try:
                     value = fut.result()
