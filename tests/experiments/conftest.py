@@ -59,12 +59,17 @@ class LoopbackCluster:
         return path.read_text()[-3000:] if path.exists() else ""
 
     def stop(self) -> None:
-        for p in reversed(self.procs):
-            if p.poll() is None:
-                p.terminate()
+        """Shut the cluster down through its scheduler; kill whatever is left after 10 s."""
+        from distributed import Client
+
+        try:
+            with Client(self.address, timeout=10) as client:
+                client.shutdown()
+        except OSError:
+            pass
         for p in self.procs:
             try:
-                p.wait(timeout=20)
+                p.wait(timeout=10)
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()

@@ -6,8 +6,8 @@ import os
 from pathlib import Path
 
 import pytest
-from conftest import require_dask
 
+from conftest import require_dask
 from kinoplan import InvalidInputError
 from kinoplan.experiments.executors import DaskExecutor, LocalExecutor, TaskError, WorkerLostError, make_executor
 
