@@ -64,6 +64,12 @@ def run(
         from . import bench_control
 
         results["control"] = bench_control.run(out, seeds=(1,) if quick else (1, 2), rounds=1 if quick else 2)
+    if suite in ("all", "sweep"):
+        from . import bench_sweep
+
+        results["sweep"] = bench_sweep.run(
+            out, episodes=6 if quick else 16, trivial=200 if quick else 1000, scheduler=scheduler
+        )
     if suite in ("all", "online"):
         from . import bench_online
 

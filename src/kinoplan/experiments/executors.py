@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import signal
 import socket
 import traceback
 from collections import deque
@@ -49,6 +50,10 @@ __all__ = [
 #: Runs of one task that may end in a dead worker before the task is given up. Dask's
 #: own default (``distributed.scheduler.allowed-failures``) allows 3 retries, 4 runs.
 MAX_ATTEMPTS = 4
+#: Largest default chunk of tasks per Dask task (see :class:`DaskExecutor`): at ~0.5 s an
+#: episode, 8 of them spread a few ms of scheduling to well under 1 ms each, while a dead
+#: worker loses at most ~4 s of work and the progress bar still moves every few seconds.
+MAX_CHUNK = 8
 
 
 class WorkerLostError(RuntimeError):
@@ -88,6 +93,8 @@ class Executor(Protocol):
 
 def _worker_main(conn, initializer: Callable | None) -> None:
     """A local worker: run the initializer once, then tasks from ``conn`` until ``None``."""
+    # Ctrl-C reaches the whole process group; the driver answers it by stopping us.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     if initializer is not None:
         initializer()
     while True:
@@ -190,7 +197,7 @@ class LocalExecutor:
         queue = deque(range(len(tasks)))
         attempts = [0] * len(tasks)
         remaining = len(tasks)
-        while len(self._pool) < min(self._n, max(remaining, 1)):
+        while len(self._pool) < min(self._n, remaining):
             self._start()
 
         def feed(w: _Worker) -> None:
@@ -261,6 +268,11 @@ class LocalExecutor:
 # --------------------------------------------------------------------------- Dask
 
 
+def _run_chunk(fn: Callable, chunk: list[tuple]) -> list:
+    """One Dask task: ``fn(*args)`` for each task of a chunk, in order."""
+    return [fn(*args) for args in chunk]
+
+
 class DaskExecutor:
     """Tasks on an existing Dask distributed cluster (``pip install "kinoplan[dask]"``).
 
@@ -272,18 +284,38 @@ class DaskExecutor:
         the GIL in their Python glue, so one thread per process uses a core fully).
     initializer : callable, optional
         Called once on every worker, present and joining later (a Dask worker plugin).
+    chunk_size : int, optional
+        Tasks per Dask task. Each Dask task costs a few milliseconds of scheduling and
+        transfer (measured 2-7 ms on a loaded 2-core machine), a lot next to a short
+        episode; chunks of several spread that cost. Default: ``len(tasks) // (4 ·
+        workers)`` clamped to [1, :data:`MAX_CHUNK`], so that every worker still gets
+        at least four chunks to balance the load.
+    timeout : float
+        Seconds to wait for the scheduler to answer [s].
 
     Notes
     -----
     Every worker must import the same kinoplan. The scheduler reruns a task whose worker
     died (up to ``distributed.scheduler.allowed-failures`` times, then
-    :class:`WorkerLostError` here); a result is taken from the cluster once and then
-    released, so a rerun can never produce a second copy.
+    :class:`WorkerLostError` here): a chunk's results come back once, together, from
+    the one run that finished, and are then released, so no result is lost and none
+    arrives twice. A dead worker costs at most the chunk it was running.
     """
 
-    def __init__(self, address: str, *, initializer: Callable | None = None, timeout: float = 30.0):
+    def __init__(
+        self,
+        address: str,
+        *,
+        initializer: Callable | None = None,
+        chunk_size: int | None = None,
+        timeout: float = 30.0,
+    ):
         if not isinstance(address, str) or "://" not in address:
             raise InvalidInputError(f"scheduler: expected an address like 'tcp://HOST:PORT', got {describe(address)}")
+        if chunk_size is not None and (
+            isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1
+        ):
+            raise InvalidInputError(f"chunk_size: expected an integer >= 1 or None, got {describe(chunk_size)}")
         try:
             from distributed import Client
         except ImportError:
@@ -295,6 +327,7 @@ class DaskExecutor:
             self._client = Client(address, timeout=timeout, set_as_default=False)
         except OSError as exc:
             raise InvalidInputError(f"scheduler: expected a reachable Dask scheduler, got {address} ({exc})") from None
+        self._chunk_size = chunk_size
         if initializer is not None:
             from ._dask import Initializer
 
@@ -316,33 +349,47 @@ class DaskExecutor:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    def chunk_size(self, n_tasks: int) -> int:
+        """Tasks per Dask task for a map of ``n_tasks`` tasks."""
+        if self._chunk_size is not None:
+            return self._chunk_size
+        return max(1, min(MAX_CHUNK, n_tasks // (4 * self.workers)))
+
     def map_unordered(self, fn: Callable, tasks: Iterable[tuple]) -> Iterator[tuple[int, Any]]:
         from distributed import as_completed
-        from distributed.scheduler import KilledWorker
 
         tasks = [tuple(t) for t in tasks]
         if not tasks:
             return
-        columns = list(zip(*tasks, strict=True)) if tasks[0] else []
-        if columns:
-            futures = self._client.map(fn, *columns, pure=False)
-        else:
-            futures = [self._client.submit(fn, pure=False) for _ in tasks]
-        index = {f.key: i for i, f in enumerate(futures)}
+        size = self.chunk_size(len(tasks))
+        starts = range(0, len(tasks), size)
+        futures = self._client.map(_run_chunk, [fn] * len(starts), [tasks[i : i + size] for i in starts], pure=False)
+        first = {f.key: i for f, i in zip(futures, starts, strict=True)}
         try:
-            for fut in as_completed(futures, loop=self._client.loop):
-                i = index[fut.key]
-                try:
-                    value = fut.result()
-                except KilledWorker as exc:
-                    raise WorkerLostError(f"task {i} {tasks[i]!r}: {exc}") from None
-                except Exception as exc:
-                    raise TaskError(f"task {i} {tasks[i]!r} failed in a worker: {type(exc).__name__}: {exc}") from exc
-                fut.release()
-                yield i, value
+            # Whatever has finished since the last look is gathered in one call: one round
+            # trip per batch of chunks rather than one per chunk.
+            for batch in as_completed(futures, loop=self._client.loop).batches():
+                for f in batch:
+                    if f.status != "finished":
+                        self._raise(f, first[f.key], size, tasks)
+                done = [f for f in batch if f.status == "finished"]
+                for f, values in zip(done, self._client.gather(done), strict=True):
+                    f.release()
+                    for k, value in enumerate(values):
+                        yield first[f.key] + k, value
         finally:
             for f in futures:
                 f.release()
+
+    @staticmethod
+    def _raise(future, first: int, size: int, tasks: list) -> None:
+        from distributed.scheduler import KilledWorker
+
+        exc = future.exception()
+        where = f"tasks {first}..{min(first + size, len(tasks)) - 1} (from {tasks[first]!r})"
+        if isinstance(exc, KilledWorker):
+            raise WorkerLostError(f"{where}: {exc}") from None
+        raise TaskError(f"{where} failed in a worker: {type(exc).__name__}: {exc}") from exc
 
     def close(self) -> None:
         """Disconnect from the cluster (the cluster itself keeps running)."""

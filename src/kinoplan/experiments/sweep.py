@@ -751,7 +751,7 @@ def run(
     out = config.output
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     (out / "summary.md").write_text(_markdown(summary))
-    if plots:
+    if plots and rows:
         _plot(summary, out / "sweep.png")
     return summary
 
