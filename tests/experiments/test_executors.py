@@ -88,8 +88,17 @@ def test_dask_unreachable_scheduler_is_an_input_error():
 def test_dask_yields_every_task_once(dask_cluster):
     with make_executor(dask_cluster.address) as ex:
         assert isinstance(ex, DaskExecutor) and ex.workers == 2
+        assert ex.chunk_size(9) == 1 and ex.chunk_size(80) == 8  # >= 4 chunks per worker, <= 8 tasks each
         out = list(ex.map_unordered(operator.pow, [(i, 2) for i in range(9)]))
         with pytest.raises(TaskError, match="ZeroDivisionError"):
             list(ex.map_unordered(operator.truediv, [(1, 0)]))
     assert sorted(i for i, _ in out) == list(range(9))
     assert dict(out) == {i: i * i for i in range(9)}
+    with DaskExecutor(dask_cluster.address, chunk_size=4) as ex:
+        chunked = list(ex.map_unordered(operator.pow, [(i, 3) for i in range(10)]))  # chunks of 4, 4, 2
+        with pytest.raises(TaskError, match=r"tasks 4..7 .*ZeroDivisionError"):
+            list(ex.map_unordered(operator.truediv, [(1, 1)] * 5 + [(1, 0)] + [(1, 1)] * 2))
+    assert sorted(i for i, _ in chunked) == list(range(10))
+    assert dict(chunked) == {i: i**3 for i in range(10)}
+    with pytest.raises(InvalidInputError, match="chunk_size: expected an integer >= 1 or None, got 0"):
+        DaskExecutor(dask_cluster.address, chunk_size=0)

@@ -210,6 +210,7 @@ def test_wilson_interval_reference_values():
     assert np.allclose(sw.wilson_interval(15, 148), (0.0624, 0.1605), atol=1e-4)
     assert np.allclose(sw.wilson_interval(0, 20), (0.0, 0.1611), atol=1e-4)
     assert np.allclose(sw.wilson_interval(1, 29), (0.0061, 0.1718), atol=1e-4)
+    assert sw.wilson_interval(0, 500)[0] == 0.0  # exactly, not a rounding residue
     lo, hi = sw.wilson_interval(20, 20)
     assert hi == 1.0 and 0.83 < lo < 0.84
 

@@ -109,7 +109,10 @@ def _worker_main(conn, initializer: Callable | None) -> None:
             reply = (index, True, fn(*args))
         except BaseException as exc:  # report every failure to the driver, then carry on
             reply = (index, False, f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}")
-        conn.send(reply)
+        try:
+            conn.send(reply)
+        except OSError:  # the driver is gone (killed): nobody to tell
+            return
 
 
 class _Worker:

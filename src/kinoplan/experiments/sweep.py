@@ -544,7 +544,10 @@ def wilson_interval(successes: int, n: int, z: float = _Z95) -> tuple[float, flo
     denom = 1.0 + z * z / n
     centre = (p + z * z / (2 * n)) / denom
     half = z / denom * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    # At 0 (or n) successes the bound is exactly 0 (or 1); say so rather than leave 1e-19.
+    lo = 0.0 if successes == 0 else max(0.0, centre - half)
+    hi = 1.0 if successes == n else min(1.0, centre + half)
+    return (lo, hi)
 
 
 def bootstrap_median_ci(values: Sequence[float], *, level: float = 0.95, resamples: int = 2000, rng=0):
@@ -644,6 +647,12 @@ def _markdown(summary: dict) -> str:
     return "\n".join(out) + "\n"
 
 
+def _yerr(centre: np.ndarray, ci: np.ndarray) -> np.ndarray:
+    """Error-bar lengths below and above; rounding (a Wilson bound of 1e-17 at 0 contacts)
+    never makes one negative."""
+    return np.clip([centre - ci[:, 0], ci[:, 1] - centre], 0.0, None)
+
+
 def _plot(summary: dict, path: Path) -> None:
     from ..viz import style
 
@@ -658,7 +667,7 @@ def _plot(summary: dict, path: Path) -> None:
         rate = np.array([g["contact_rate"] for g in groups])
         ci = np.array([g["contact_rate_ci95"] for g in groups])
         ax = axes[row, 0]
-        ax.errorbar(x, rate, yerr=[rate - ci[:, 0], ci[:, 1] - rate], fmt="o-", capsize=4, color="#c62828")
+        ax.errorbar(x, rate, yerr=_yerr(rate, ci), fmt="o-", capsize=4, color="#c62828")
         ax.set_ylim(0, max(0.05, float(np.nanmax(ci[:, 1])) * 1.15))
         ax.set_ylabel("episodes with contact")
         ax.set_title(f"contact rate (Wilson 95 %) vs {name}", fontsize=10)
@@ -667,7 +676,7 @@ def _plot(summary: dict, path: Path) -> None:
         if have:
             med = np.array([groups[i]["time_to_goal_median"] for i in have])
             tci = np.array([groups[i]["time_to_goal_ci95"] for i in have])
-            ax.errorbar(x[have], med, yerr=[med - tci[:, 0], tci[:, 1] - med], fmt="o-", capsize=4, color="#1565c0")
+            ax.errorbar(x[have], med, yerr=_yerr(med, tci), fmt="o-", capsize=4, color="#1565c0")
         ax.set_ylabel("time to goal [s]")
         ax.set_title(f"median time to goal (bootstrap 95 %) vs {name}", fontsize=10)
         for ax in axes[row]:
