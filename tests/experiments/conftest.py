@@ -78,7 +78,25 @@ class LoopbackCluster:
 
 
 @pytest.fixture
-def dask_cluster(tmp_path):
+def dask_installed():
+    """Dask distributed is importable (else skip, or fail under CI=true)."""
+    require_dask()
+
+
+@pytest.fixture(scope="session")
+def dask_cluster(tmp_path_factory):
+    """One loopback cluster for the tests that leave it as they found it."""
+    require_dask()
+    cluster = LoopbackCluster(tmp_path_factory.mktemp("dask"))
+    try:
+        yield cluster
+    finally:
+        cluster.stop()
+
+
+@pytest.fixture
+def own_dask_cluster(tmp_path):
+    """A loopback cluster of its own, for a test that kills one of its workers."""
     require_dask()
     cluster = LoopbackCluster(tmp_path)
     try:

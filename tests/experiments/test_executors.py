@@ -7,7 +7,6 @@ from pathlib import Path
 
 import pytest
 
-from conftest import require_dask
 from kinoplan import InvalidInputError
 from kinoplan.experiments.executors import DaskExecutor, LocalExecutor, TaskError, WorkerLostError, make_executor
 
@@ -79,8 +78,7 @@ def test_dask_address_is_checked():
         DaskExecutor("localhost:8786")
 
 
-def test_dask_unreachable_scheduler_is_an_input_error():
-    require_dask()
+def test_dask_unreachable_scheduler_is_an_input_error(dask_installed):
     with pytest.raises(InvalidInputError, match="reachable Dask scheduler"):
         DaskExecutor("tcp://127.0.0.1:9", timeout=1.0)
 

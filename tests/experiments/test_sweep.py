@@ -257,7 +257,8 @@ def test_dask_cluster_gives_the_reference_rows(tmp_path, reference, dask_cluster
     with DaskExecutor(dask_cluster.address, initializer=sw._warm) as ex:
         sw.run(cfg, executor=ex, progress=False, plots=False)
     assert _rows_by_key(cfg.rows_path) == reference
-    workers = {r["worker"] for r in sw.RowStore(cfg.rows_path).rows.values()}
+    with sw.RowStore(cfg.rows_path) as store:
+        workers = {r["worker"] for r in store.rows.values()}
     assert len(workers) == 2  # both Dask workers ran episodes
 
 
@@ -295,10 +296,10 @@ def test_local_worker_killed_mid_sweep_loses_and_duplicates_nothing(tmp_path, re
     assert _rows_by_key(cfg.rows_path) == reference
 
 
-def test_dask_worker_killed_mid_sweep_loses_and_duplicates_nothing(tmp_path, reference, dask_cluster):
+def test_dask_worker_killed_mid_sweep_loses_and_duplicates_nothing(tmp_path, reference, own_dask_cluster):
     cfg = _config(tmp_path)
-    victim = dask_cluster.workers[0]
-    with DaskExecutor(dask_cluster.address, initializer=sw._warm) as ex:
+    victim = own_dask_cluster.workers[0]
+    with DaskExecutor(own_dask_cluster.address, initializer=sw._warm) as ex:
         _kill_when_rows(cfg, ex, lambda: victim.send_signal(signal.SIGKILL))
     assert victim.wait(timeout=10) == -signal.SIGKILL
     assert _rows_by_key(cfg.rows_path) == reference
