@@ -2,6 +2,7 @@
 executor, through killed workers and a killed driver."""
 
 import csv
+import dataclasses
 import json
 import math
 import os
@@ -22,8 +23,8 @@ from kinoplan.experiments.executors import DaskExecutor, LocalExecutor
 from kinoplan.online.config import OnlineConfig
 from kinoplan.sim import paper_config
 
-# Short episodes (a few hundred ms each) with enough traffic to give contacts and arrivals.
-_SHORT = {"online": {"max_time": 12.0}, "sim": {"n_obstacles": 5}}
+# Short episodes (4 s of the crossing) among fast robots, so that contacts occur.
+_SHORT = {"online": {"max_time": 4.0}, "sim": {"obstacle_max_speed": 2.0}}
 
 
 def _config(tmp_path, seeds=2, grid=None, **head):
@@ -32,14 +33,14 @@ def _config(tmp_path, seeds=2, grid=None, **head):
     data = {
         "sweep": {"seeds": {"start": 10, "count": seeds}, "output": str(tmp_path / "out"), **head},
         **_SHORT,
-        "grid": grid if grid is not None else {"planner.tree_size": [30, 75]},
+        "grid": grid if grid is not None else {"planner.tree_size": [20, 40]},
     }
     return sw.parse_sweep(data)
 
 
 def _episode_columns(row: dict) -> dict:
     """A row without the columns that measure the machine (timings, worker)."""
-    return {k: v for k, v in row.items() if not k.startswith(sw.TIMING_COLUMNS)}
+    return {k: v for k, v in row.items() if not sw.is_timing(k)}
 
 
 def _rows_by_key(path) -> dict:
@@ -50,6 +51,20 @@ def _rows_by_key(path) -> dict:
     store = sw.RowStore(path)
     store.close()
     return {k: _episode_columns(r) for k, r in store.rows.items()}
+
+
+def _assert_same_rows(got: dict, reference: dict) -> None:
+    """Every reference row present with identical episode columns; the differences named if not."""
+    assert sorted(got) == sorted(reference)
+    diff = {
+        k: {
+            c: (reference[k].get(c), got[k].get(c))
+            for c in {*got[k], *reference[k]}
+            if got[k].get(c) != reference[k].get(c)
+        }
+        for k in reference
+    }
+    assert not any(diff.values()), {k: d for k, d in diff.items() if d}
 
 
 @pytest.fixture(scope="module")
@@ -105,7 +120,8 @@ def test_hash_ignores_key_order_and_separates_settings():
             {"grid": {"planner.tree_size": [75, 0]}},
             r"settings \{.*'planner.tree_size': 0\}: tree_size: expected an integer >= 1, got 0",
         ),
-        ({"grid": {"online.f_plan": [7]}}, "f_plan: expected f_control / f_plan to be a whole number"),
+        ({"grid": {"online.f_plan": [3, -1]}}, "f_plan: expected a finite number > 0"),
+        ({"sweep": {"seeds": [1], "preset": "fast"}}, r"preset: expected one of \['default', 'paper'\]"),
         ({"grids": {}}, r"unknown sections \['grids'\]"),
         ({"sweep": {"seeds": [1], "workers": 3}}, r"\[sweep\]: unknown keys \['workers'\]"),
         ({"sweep": {"seeds": {"start": 0}}}, r"\[sweep\] seeds: expected \{start = int, count = int >= 1\}"),
@@ -150,6 +166,17 @@ def test_run_one_is_the_episode_with_those_settings():
         assert row[name] == direct[name], name
     assert row["fallbacks.brake"] == direct["fallbacks"]["brake"]
     assert row["planner_metric"] == "kinoplan"  # the back end's own name, beside the label
+
+
+def test_presets_set_the_base_and_settings_refine_it():
+    paper = sw._configs({"planner": "kinoplan", "preset": "paper", "planner.tree_size": 30})
+    assert paper["online"] == OnlineConfig.paper()
+    assert paper["planner"] == dataclasses.replace(OnlineConfig.paper().planner, tree_size=30)
+    default = sw._configs({"planner": "kinoplan", "online.f_plan": 5.0})
+    assert default["online"] == OnlineConfig(f_plan=5.0) and default["planner"] == OnlineConfig().planner
+    assert "tracker" not in default  # the episode keeps its own tracker unless one is set
+    tracker = sw._configs({"planner": "kinoplan", "tracker.max_rate": 2.0})["tracker"]
+    assert tracker == dataclasses.replace(OnlineConfig().tracker, max_rate=2.0)
 
 
 def test_settings_reach_the_episode():
@@ -224,7 +251,7 @@ def test_bootstrap_interval_holds_the_median_and_is_seeded():
 
 
 def test_summary_counts_contacts_and_time_to_goal(tmp_path):
-    cfg = _config(tmp_path, planner="kinoplan")
+    cfg = _config(tmp_path, planner="kinoplan", grid={"planner.tree_size": [30, 75]})
     h30, h75 = (sw.settings_hash(p) for p in cfg.points)
     rows = [
         {"settings_hash": h30, "planner.tree_size": 30, "collisions": 1, "reached_goal": True, "time_to_goal": 9.0},
@@ -246,7 +273,7 @@ def test_summary_counts_contacts_and_time_to_goal(tmp_path):
 def test_local_executor_gives_the_reference_rows(tmp_path, reference, workers):
     cfg = _config(tmp_path)
     summary = sw.run(cfg, workers=workers, progress=False, plots=False)
-    assert _rows_by_key(cfg.rows_path) == reference
+    _assert_same_rows(_rows_by_key(cfg.rows_path), reference)
     assert summary["episodes"] == len(reference) == 8
     assert {r["collisions"] > 0 for r in reference.values()} == {True, False}  # both outcomes occur
     assert (cfg.output / "summary.md").exists()
@@ -256,7 +283,7 @@ def test_dask_cluster_gives_the_reference_rows(tmp_path, reference, dask_cluster
     cfg = _config(tmp_path)
     with DaskExecutor(dask_cluster.address, initializer=sw._warm) as ex:
         sw.run(cfg, executor=ex, progress=False, plots=False)
-    assert _rows_by_key(cfg.rows_path) == reference
+    _assert_same_rows(_rows_by_key(cfg.rows_path), reference)
     with sw.RowStore(cfg.rows_path) as store:
         workers = {r["worker"] for r in store.rows.values()}
     assert len(workers) == 2  # both Dask workers ran episodes
@@ -293,7 +320,7 @@ def test_local_worker_killed_mid_sweep_loses_and_duplicates_nothing(tmp_path, re
     with LocalExecutor(2, initializer=sw._warm) as ex:
         _kill_when_rows(cfg, ex, lambda: os.kill(ex.pids()[0], signal.SIGKILL))
         assert ex.restarts >= 1  # the killed worker held a task that was run again
-    assert _rows_by_key(cfg.rows_path) == reference
+    _assert_same_rows(_rows_by_key(cfg.rows_path), reference)
 
 
 def test_dask_worker_killed_mid_sweep_loses_and_duplicates_nothing(tmp_path, reference, own_dask_cluster):
@@ -302,7 +329,7 @@ def test_dask_worker_killed_mid_sweep_loses_and_duplicates_nothing(tmp_path, ref
     with DaskExecutor(own_dask_cluster.address, initializer=sw._warm) as ex:
         _kill_when_rows(cfg, ex, lambda: victim.send_signal(signal.SIGKILL))
     assert victim.wait(timeout=10) == -signal.SIGKILL
-    assert _rows_by_key(cfg.rows_path) == reference
+    _assert_same_rows(_rows_by_key(cfg.rows_path), reference)
 
 
 def test_cli_resumes_a_killed_sweep_with_every_row_once(tmp_path, reference):
@@ -311,8 +338,8 @@ def test_cli_resumes_a_killed_sweep_with_every_row_once(tmp_path, reference):
     toml.write_text(
         '[sweep]\nseeds = { start = 10, count = 2 }\nplanner = ["kinoplan", "direct"]\n'
         f"output = {json.dumps(str(cfg.output))}\n"
-        "[online]\nmax_time = 12.0\n[sim]\nn_obstacles = 5\n"
-        '[grid]\n"planner.tree_size" = [30, 75]\n'
+        "[online]\nmax_time = 4.0\n[sim]\nobstacle_max_speed = 2.0\n"
+        '[grid]\n"planner.tree_size" = [20, 40]\n'
     )
     cmd = [sys.executable, "-m", "kinoplan", "sweep", "--config", str(toml), "--workers", "1"]
     first = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -329,12 +356,12 @@ def test_cli_resumes_a_killed_sweep_with_every_row_once(tmp_path, reference):
     second = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert second.returncode == 0, second.stderr
     assert f"{partial}/8" in second.stderr  # the bar starts from the rows already done
-    assert _rows_by_key(cfg.rows_path) == reference
+    _assert_same_rows(_rows_by_key(cfg.rows_path), reference)
     assert (cfg.output / "sweep.png").stat().st_size > 10_000
     assert "By planner.tree_size" in (cfg.output / "summary.md").read_text()
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)  # nothing left to run
     assert again.returncode == 0 and "8/8" in again.stderr
-    assert _rows_by_key(cfg.rows_path) == reference
+    _assert_same_rows(_rows_by_key(cfg.rows_path), reference)
 
 
 def test_cli_refuses_an_unknown_setting(tmp_path):

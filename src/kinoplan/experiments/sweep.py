@@ -11,6 +11,7 @@ The sweep file::
     [sweep]
     seeds = { start = 0, count = 100 }   # or a list: [3, 7, 11]
     planner = "kinoplan"                 # or a list of labels: ["kinoplan", "sampling"]
+    preset = "default"                   # OnlineConfig(); "paper": OnlineConfig.paper(); or both
     output = "out/sweep"                 # folder for rows, summary and plots
     format = "csv"                       # or "jsonl"
 
@@ -73,6 +74,7 @@ __all__ = [
     "SweepConfig",
     "bootstrap_median_ci",
     "episode_metrics",
+    "is_timing",
     "load_sweep",
     "parse_sweep",
     "row_key",
@@ -84,10 +86,14 @@ __all__ = [
 
 ROW_FORMATS = ("csv", "jsonl")
 #: Columns that measure the machine, not the episode: they differ between runs of one
-#: seed and are left out when rows are compared across executors.
-TIMING_COLUMNS = ("plan_time_ms.", "control_lateness_ms.", "elapsed_s", "worker")
+#: seed and are left out when rows are compared across executors. Beside these, every
+#: metric in milliseconds (a name part ending in ``_ms``: plan time, lateness, update
+#: time) is wall-clock time; see :func:`is_timing`.
+TIMING_COLUMNS = ("elapsed_s", "worker")
 #: Sections whose dataclass fields can be set or swept; ``planner`` is the planner label.
 _SECTION_NAMES = ("planner", "online", "sim", "tracker")
+#: Base online settings: ``OnlineConfig()`` (kinoplan's defaults) or ``OnlineConfig.paper()``.
+_PRESETS = ("default", "paper")
 #: Settings that cannot be swept, and why.
 _REFUSED = {
     "online.clock": "sweeps run on the simulated clock, which makes each episode a function of its seed",
@@ -95,7 +101,7 @@ _REFUSED = {
     "online.tracker": "set the tracker's fields as tracker.<field>",
 }
 #: Columns that are always text (a hash of digits only must not be read back as a number).
-_TEXT_COLUMNS = frozenset({"key", "settings_hash", "planner", "worker"})
+_TEXT_COLUMNS = frozenset({"key", "settings_hash", "planner", "preset", "worker"})
 #: z for a two-sided 95 % interval.
 _Z95 = 1.959963984540054
 
@@ -147,9 +153,9 @@ def _flat_table(table: dict, where: str, prefix: str = "") -> dict[str, Any]:
 def _configs(settings: dict[str, Any]) -> dict[str, Any]:
     """The dataclasses one settings dict stands for: what :func:`episode_metrics` runs.
 
-    Base values are the episode's own defaults (the paper's scenario); a planner label
-    from ``bench online``'s variants (e.g. ``kinoplan@10Hz``) adds its online overrides,
-    and explicit settings win over both.
+    Base values are those of the preset (``OnlineConfig()`` or ``OnlineConfig.paper()``)
+    and the paper's scenario; a planner label from ``bench online``'s variants (e.g.
+    ``kinoplan@10Hz``) adds its online overrides, and explicit settings win over both.
     """
     from ..sim import paper_config
     from .bench_online import VARIANTS
@@ -160,7 +166,7 @@ def _configs(settings: dict[str, Any]) -> dict[str, Any]:
     parts: dict[str, dict] = {name: {} for name in _SECTION_NAMES}
     parts["online"].update(variant)
     for name, value in settings.items():
-        if name != "planner":
+        if name not in ("planner", "preset"):
             section, _, field = name.partition(".")
             parts[section][field] = tuple(value) if isinstance(value, list) else value
 
@@ -170,11 +176,13 @@ def _configs(settings: dict[str, Any]) -> dict[str, Any]:
         except TypeError as exc:  # a value of the wrong kind the dataclass did not check
             raise InvalidInputError(f"{section}: {exc}") from None
 
-    online = build("online", classes["online"])
+    preset = settings.get("preset", "default")
+    online = build("online", classes["online"].paper if preset == "paper" else classes["online"])
     out = {
         "backend": backend,
         "online": online,
-        "planner": build("planner", classes["planner"]),
+        # The planner's settings live in OnlineConfig (they differ between presets).
+        "planner": build("planner", lambda **kw: dataclasses.replace(online.planner, **kw)),
         "sim": build("sim", lambda **kw: dataclasses.replace(paper_config(), **kw)),
     }
     if parts["tracker"]:
@@ -201,6 +209,15 @@ def episode_metrics(settings: dict[str, Any], seed: int) -> dict:
         sections=sections,
     )
     return result.metrics
+
+
+def is_timing(column: str) -> bool:
+    """Whether a row column measures the machine (wall-clock ms, the worker, its wall time).
+
+    >>> is_timing("plan_time_ms.median"), is_timing("time_to_goal")
+    (True, False)
+    """
+    return column in TIMING_COLUMNS or any(part.endswith("_ms") for part in column.split("."))
 
 
 def settings_hash(settings: dict[str, Any]) -> str:
@@ -265,8 +282,9 @@ class SweepConfig:
     seeds : tuple of int
         Seeds, run for every settings point.
     points : tuple of dict
-        Every settings point: ``{"planner": label, "section.field": value, ...}``, the
-        base sections merged with one grid combination and one list entry.
+        Every settings point: ``{"planner": label, "preset": name, "section.field":
+        value, ...}``, the base sections merged with one grid combination and one list
+        entry.
     swept : tuple of str
         Settings that take more than one value across ``points`` (``planner`` included).
     output : Path
@@ -325,11 +343,10 @@ def parse_sweep(data: dict, *, output: str | Path | None = None) -> SweepConfig:
     head = data.get("sweep")
     if not isinstance(head, dict):
         raise InvalidInputError("sweep file: expected a [sweep] section with at least seeds, got none")
-    unknown = sorted(set(head) - {"seeds", "planner", "output", "format"})
+    keys = ["format", "output", "planner", "preset", "seeds"]
+    unknown = sorted(set(head) - set(keys))
     if unknown:
-        raise InvalidInputError(
-            f"[sweep]: unknown keys {unknown}; expected some of ['format', 'output', 'planner', 'seeds']"
-        )
+        raise InvalidInputError(f"[sweep]: unknown keys {unknown}; expected some of {keys}")
     if "seeds" not in head:
         raise InvalidInputError("[sweep] seeds: expected {start = int, count = int} or a list of ints, got nothing")
     seeds = _seeds(head["seeds"])
@@ -340,6 +357,12 @@ def parse_sweep(data: dict, *, output: str | Path | None = None) -> SweepConfig:
     bad = [x for x in labels if x not in PLANNER_NAMES]
     if bad:
         raise InvalidInputError(f"[sweep] planner: expected labels among {list(PLANNER_NAMES)}, got {bad}")
+    presets = head.get("preset", "default")
+    presets = [presets] if isinstance(presets, str) else presets
+    if not isinstance(presets, list) or not presets or any(p not in _PRESETS for p in presets):
+        raise InvalidInputError(
+            f"[sweep] preset: expected one of {list(_PRESETS)} or a list of them, got {describe(head['preset'])}"
+        )
     fmt = head.get("format", "csv")
     if fmt not in ROW_FORMATS:
         raise InvalidInputError(f"[sweep] format: expected one of {list(ROW_FORMATS)}, got {describe(fmt)}")
@@ -367,8 +390,9 @@ def parse_sweep(data: dict, *, output: str | Path | None = None) -> SweepConfig:
 
     points, seen = [], set()
     names = list(grid)
-    for label, entry, combo in itertools.product(labels, entries, itertools.product(*grid.values())):
-        point = {"planner": label, **base, **entry, **dict(zip(names, combo, strict=True))}
+    combos = itertools.product(labels, presets, entries, itertools.product(*grid.values()))
+    for label, preset, entry, combo in combos:
+        point = {"planner": label, "preset": preset, **base, **entry, **dict(zip(names, combo, strict=True))}
         h = settings_hash(point)
         if h in seen:
             continue
@@ -379,7 +403,7 @@ def parse_sweep(data: dict, *, output: str | Path | None = None) -> SweepConfig:
             shown = {k: v for k, v in point.items() if k not in base or k in grid or k in entry}
             raise InvalidInputError(f"settings {shown}: {exc}") from None
         points.append(point)
-    keys = sorted({k for p in points for k in p}, key=lambda k: (k != "planner", k))
+    keys = sorted({k for p in points for k in p}, key=lambda k: (k not in ("planner", "preset"), k))
     swept = tuple(k for k in keys if len({json.dumps(p.get(k), sort_keys=True) for p in points}) > 1)
     return SweepConfig(seeds=seeds, points=tuple(points), swept=swept, output=Path(out), format=fmt)
 
