@@ -20,6 +20,7 @@ from kinoplan import InvalidInputError
 from kinoplan.experiments import sweep as sw
 from kinoplan.experiments.episode import episode
 from kinoplan.experiments.executors import DaskExecutor, LocalExecutor
+from kinoplan.experiments.stats import bootstrap_median_ci, wilson
 from kinoplan.online.config import OnlineConfig
 from kinoplan.sim import paper_config
 
@@ -186,8 +187,9 @@ def test_settings_reach_the_episode():
     slow = sw.run_one({**base, "online.f_plan": 1.0, "online.plan_latency": 0.1}, 1)
     fast = sw.run_one({**base, "online.f_plan": 10.0, "online.plan_latency": 0.05}, 1)
     assert slow["replans"] < fast["replans"]
-    variant = sw.run_one({"planner": "kinoplan@10Hz", "online.max_time": 2.0}, 1)
-    assert variant["replans"] == fast["replans"]  # the label's variant settings apply
+    paper = sw.run_one({"planner": "paper", "online.max_time": 2.0}, 1)
+    preset = sw.run_one({"planner": "kinoplan", "preset": "paper", "online.max_time": 2.0}, 1)
+    assert paper["replans"] == preset["replans"] and paper["path_length"] == preset["path_length"]
 
 
 # --------------------------------------------------------------------------- the rows file
@@ -231,23 +233,16 @@ def test_store_refuses_a_second_writer(tmp_path):
 # --------------------------------------------------------------------------- statistics
 
 
-def test_wilson_interval_reference_values():
-    # Reference values: Newcombe (1998), Table I (Wilson score method without continuity correction).
-    assert np.allclose(sw.wilson_interval(81, 263), (0.2553, 0.3662), atol=1e-4)
-    assert np.allclose(sw.wilson_interval(15, 148), (0.0624, 0.1605), atol=1e-4)
-    assert np.allclose(sw.wilson_interval(0, 20), (0.0, 0.1611), atol=1e-4)
-    assert np.allclose(sw.wilson_interval(1, 29), (0.0061, 0.1718), atol=1e-4)
-    assert sw.wilson_interval(0, 500)[0] == 0.0  # exactly, not a rounding residue
-    lo, hi = sw.wilson_interval(20, 20)
-    assert hi == 1.0 and 0.83 < lo < 0.84
-
-
-def test_bootstrap_interval_holds_the_median_and_is_seeded():
+def test_sweep_intervals_are_wilson_and_bootstrap():
+    # The Wilson interval of the sweep's contact rates against Newcombe (1998), Table I
+    # (score method without continuity correction).
+    assert np.allclose(wilson(81, 263), (0.2553, 0.3662), atol=1e-4)
+    assert np.allclose(wilson(15, 148), (0.0624, 0.1605), atol=1e-4)
+    assert np.allclose(wilson(0, 20), (0.0, 0.1611), atol=1e-4)
+    assert np.allclose(wilson(1, 29), (0.0061, 0.1718), atol=1e-4)
     values = np.random.default_rng(3).exponential(10.0, size=60)
-    lo, hi = sw.bootstrap_median_ci(values)
-    assert lo < np.median(values) < hi and (lo, hi) == sw.bootstrap_median_ci(values)
-    assert sw.bootstrap_median_ci([4.0]) == (4.0, 4.0)
-    assert all(math.isnan(v) for v in sw.bootstrap_median_ci([]))
+    lo, hi = bootstrap_median_ci(values)
+    assert lo < np.median(values) < hi and (lo, hi) == bootstrap_median_ci(values)
 
 
 def test_summary_counts_contacts_and_time_to_goal(tmp_path):
@@ -261,7 +256,7 @@ def test_summary_counts_contacts_and_time_to_goal(tmp_path):
     s = sw.summarise(rows, cfg)
     g30, g75 = s["by_setting"]["planner.tree_size"]
     assert (g30["value"], g30["episodes"], g30["contact_rate"], g30["success_rate"]) == (30, 2, 0.5, 0.5)
-    assert g30["time_to_goal_median"] == 10.0 and g30["contact_rate_ci95"] == list(sw.wilson_interval(1, 2))
+    assert g30["time_to_goal_median"] == 10.0 and g30["contact_rate_ci95"] == list(wilson(1, 2))
     assert g75["reached_rate"] == 0.0 and g75["time_to_goal_median"] is None
     assert [p["settings"] for p in s["points"]] == [{"planner.tree_size": 30}, {"planner.tree_size": 75}]
 

@@ -46,6 +46,7 @@ def run(
     quick: bool = False,
     episodes: int = 20,
     seed: int = 0,
+    planners=None,
     scheduler: str | None = None,
 ) -> dict:
     out = Path(out_dir)
@@ -64,7 +65,7 @@ def run(
         from . import bench_control
 
         results["control"] = bench_control.run(out, seeds=(1,) if quick else (1, 2), rounds=1 if quick else 2)
-    if suite in ("all", "sweep"):
+    if suite == "sweep":  # not part of "all": it starts Dask clusters of its own
         from . import bench_sweep
 
         results["sweep"] = bench_sweep.run(
@@ -73,6 +74,28 @@ def run(
     if suite in ("all", "online"):
         from . import bench_online
 
+        kwargs = {} if planners is None else {"planners": tuple(planners)}
+        if planners is None and not _orca_available():
+            kwargs["planners"] = tuple(p for p in bench_online.PLANNER_NAMES if p != "orca")
+            print("bench online: the orca row needs the optional pyrvo (pip install 'kinoplan[orca]'); skipped")
         n = min(episodes, 4) if quick else episodes
-        results["online"] = bench_online.run(out, episodes=n, seed=seed, scheduler=scheduler)
+        results["online"] = bench_online.run(out, episodes=n, seed=seed, scheduler=scheduler, **kwargs)
+    if suite == "orca-world":
+        from . import bench_orca_world
+
+        results["orca-world"] = bench_orca_world.run(out, episodes=min(episodes, 4) if quick else episodes, seed=seed)
+    if suite == "soak":  # not part of "all": it measures memory over a long run, not speed
+        from . import bench_soak
+
+        results["soak"] = bench_soak.run(out, plans=1_000 if quick else 10_000, seed=seed)
+    if suite == "soak-drive":  # an hour of simulated driving through one Navigator
+        from . import bench_soak_drive
+
+        results["soak-drive"] = bench_soak_drive.run(out, minutes=2.0 if quick else 60.0, seed=seed)
     return results
+
+
+def _orca_available() -> bool:
+    from ..online.orca import orca_available
+
+    return orca_available()

@@ -57,7 +57,7 @@ import os
 import sys
 import time
 import tomllib
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -66,13 +66,13 @@ import numpy as np
 from .._validation import describe
 from ..errors import InvalidInputError
 from .executors import Executor, make_executor, worker_name
+from .stats import bootstrap_median_ci, wilson
 
 __all__ = [
     "ROW_FORMATS",
     "TIMING_COLUMNS",
     "RowStore",
     "SweepConfig",
-    "bootstrap_median_ci",
     "episode_metrics",
     "is_timing",
     "load_sweep",
@@ -81,7 +81,6 @@ __all__ = [
     "run",
     "run_one",
     "summarise",
-    "wilson_interval",
 ]
 
 ROW_FORMATS = ("csv", "jsonl")
@@ -102,8 +101,6 @@ _REFUSED = {
 }
 #: Columns that are always text (a hash of digits only must not be read back as a number).
 _TEXT_COLUMNS = frozenset({"key", "settings_hash", "planner", "preset", "worker"})
-#: z for a two-sided 95 % interval.
-_Z95 = 1.959963984540054
 
 
 # --------------------------------------------------------------------------- settings
@@ -154,8 +151,9 @@ def _configs(settings: dict[str, Any]) -> dict[str, Any]:
     """The dataclasses one settings dict stands for: what :func:`episode_metrics` runs.
 
     Base values are those of the preset (``OnlineConfig()`` or ``OnlineConfig.paper()``)
-    and the paper's scenario; a planner label from ``bench online``'s variants (e.g.
-    ``kinoplan@10Hz``) adds its online overrides, and explicit settings win over both.
+    and the paper's scenario; a row label of ``bench online`` adds its online overrides
+    (``kinoplan-cv``: constant-velocity prediction; ``paper`` means the paper preset),
+    and explicit settings win over both.
     """
     from ..sim import paper_config
     from .bench_online import VARIANTS
@@ -163,6 +161,9 @@ def _configs(settings: dict[str, Any]) -> dict[str, Any]:
     classes = _section_classes()
     label = settings["planner"]
     backend, variant = VARIANTS.get(label, (label, {}))
+    preset = settings.get("preset", "default")
+    if variant == "paper":  # a row label that stands for the paper's settings
+        preset, variant = "paper", {}
     parts: dict[str, dict] = {name: {} for name in _SECTION_NAMES}
     parts["online"].update(variant)
     for name, value in settings.items():
@@ -176,7 +177,6 @@ def _configs(settings: dict[str, Any]) -> dict[str, Any]:
         except TypeError as exc:  # a value of the wrong kind the dataclass did not check
             raise InvalidInputError(f"{section}: {exc}") from None
 
-    preset = settings.get("preset", "default")
     online = build("online", classes["online"].paper if preset == "paper" else classes["online"])
     out = {
         "backend": backend,
@@ -553,49 +553,14 @@ class RowStore:
 # --------------------------------------------------------------------------- statistics
 
 
-def wilson_interval(successes: int, n: int, z: float = _Z95) -> tuple[float, float]:
-    """Wilson score interval for a binomial proportion (Wilson 1927): 95 % by default.
-
-    Unlike the normal approximation it stays inside [0, 1] and is not empty at 0 or n
-    successes, which small sweeps of rare contacts meet all the time.
-
-    >>> [round(v, 4) for v in wilson_interval(0, 20)]
-    [0.0, 0.1611]
-    """
-    if n <= 0:
-        return (math.nan, math.nan)
-    p = successes / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z / denom * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    # At 0 (or n) successes the bound is exactly 0 (or 1); say so rather than leave 1e-19.
-    lo = 0.0 if successes == 0 else max(0.0, centre - half)
-    hi = 1.0 if successes == n else min(1.0, centre + half)
-    return (lo, hi)
-
-
-def bootstrap_median_ci(values: Sequence[float], *, level: float = 0.95, resamples: int = 2000, rng=0):
-    """Percentile-bootstrap interval of the median (Efron & Tibshirani 1993, ch. 13).
-
-    Seeded (``rng``), so a summary is reproducible. ``(nan, nan)`` without values.
-    """
-    a = np.asarray([v for v in values if v is not None], dtype=np.float64)
-    if a.size == 0:
-        return (math.nan, math.nan)
-    gen = np.random.default_rng(rng)
-    medians = np.median(a[gen.integers(0, a.size, size=(resamples, a.size))], axis=1)
-    lo, hi = np.percentile(medians, [50 * (1 - level), 50 * (1 + level)])
-    return (float(lo), float(hi))
-
-
 def _group_stats(rows: list[dict]) -> dict:
     n = len(rows)
     contacts = sum(1 for r in rows if (r.get("collisions") or 0) > 0)
     reached = [r for r in rows if r.get("reached_goal")]
     success = sum(1 for r in reached if (r.get("collisions") or 0) == 0)
     ttg = [r["time_to_goal"] for r in reached if r.get("time_to_goal") is not None]
-    lo, hi = wilson_interval(contacts, n)
-    tlo, thi = bootstrap_median_ci(ttg)
+    lo, hi = wilson(contacts, n)
+    tci = bootstrap_median_ci(ttg)
     return {
         "episodes": n,
         "contact_rate": contacts / n if n else math.nan,
@@ -603,7 +568,7 @@ def _group_stats(rows: list[dict]) -> dict:
         "success_rate": success / n if n else math.nan,
         "reached_rate": len(reached) / n if n else math.nan,
         "time_to_goal_median": float(np.median(ttg)) if ttg else None,
-        "time_to_goal_ci95": [tlo, thi] if ttg else None,
+        "time_to_goal_ci95": None if tci is None else list(tci),
     }
 
 
@@ -640,7 +605,9 @@ def _fmt(v) -> str:
     if v is None or (isinstance(v, float) and math.isnan(v)):
         return "–"
     if isinstance(v, float):
-        return f"{v:.3g}" if abs(v) < 1e-3 and v != 0 else f"{v:.3f}".rstrip("0").rstrip(".")
+        if abs(v) < 1e-12:  # a Wilson bound at 0 successes is 0 up to rounding
+            return "0"
+        return f"{v:.3g}" if abs(v) < 1e-3 else f"{v:.3f}".rstrip("0").rstrip(".")
     return str(v)
 
 
