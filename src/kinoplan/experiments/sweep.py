@@ -34,7 +34,7 @@ Results are written as the run goes, one flushed line per episode, by the driver
 (workers only return rows). CSV is the default because it costs nothing to install and
 is read by every tool (pandas, polars, DuckDB, a spreadsheet); JSON lines keep nested
 values as written. Parquet was left out on purpose: it needs pyarrow, a ~100+ MB
-install, for files that stay small (a 10 000-episode sweep is a few MB of CSV);
+install, for files that stay small (a 10 000-episode sweep is ~10 MB of CSV);
 ``pandas.read_csv(...).to_parquet(...)`` converts one when needed.
 
 Resuming: each row is keyed by a hash of its settings plus its seed. Running the same
@@ -410,10 +410,13 @@ def parse_sweep(data: dict, *, output: str | Path | None = None) -> SweepConfig:
 
 def load_sweep(path: str | Path, *, output: str | Path | None = None) -> SweepConfig:
     """Read a sweep TOML file (see the module docstring) into a :class:`SweepConfig`."""
+    from .settings import _read_bytes  # the one check of a settings file (regular, bounded size)
+
+    raw = _read_bytes(Path(path), "--config")
     try:
-        data = tomllib.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise InvalidInputError(f"--config: expected a sweep TOML file, got a missing path {str(path)!r}") from None
+        data = tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise InvalidInputError(f"--config: expected a UTF-8 text file, got other bytes in {str(path)!r}") from None
     except tomllib.TOMLDecodeError as exc:
         raise InvalidInputError(f"--config: expected valid TOML, got an error: {exc}") from None
     return parse_sweep(data, output=output)
