@@ -34,7 +34,7 @@ Results are written as the run goes, one flushed line per episode, by the driver
 (workers only return rows). CSV is the default because it costs nothing to install and
 is read by every tool (pandas, polars, DuckDB, a spreadsheet); JSON lines keep nested
 values as written. Parquet was left out on purpose: it needs pyarrow, a ~100+ MB
-install, for files that stay small (a 10 000-episode sweep is ~10 MB of CSV);
+install, for files that stay small (a 10 000-episode sweep is ~4 MB of CSV);
 ``pandas.read_csv(...).to_parquet(...)`` converts one when needed.
 
 Resuming: each row is keyed by a hash of its settings plus its seed. Running the same
