@@ -259,6 +259,15 @@ def test_summary_counts_contacts_and_time_to_goal(tmp_path):
     assert g30["time_to_goal_median"] == 10.0 and g30["contact_rate_ci95"] == list(wilson(1, 2))
     assert g75["reached_rate"] == 0.0 and g75["time_to_goal_median"] is None
     assert [p["settings"] for p in s["points"]] == [{"planner.tree_size": 30}, {"planner.tree_size": 75}]
+    assert s["split"] == {}  # one swept setting: nothing to split it by
+    two = _config(tmp_path, planner=["kinoplan", "direct"], grid={"planner.tree_size": [30, 75]})
+    for r, label in zip(rows, ["kinoplan", "direct", "direct"], strict=True):
+        r["planner"] = label
+    split = sw.summarise(rows, two)["split"]
+    assert split["planner.tree_size"]["by"] == "planner"
+    by_planner = {x["value"]: x["groups"] for x in split["planner.tree_size"]["series"]}
+    assert [(g["value"], g["episodes"]) for g in by_planner["direct"]] == [(30, 1), (75, 1)]
+    assert [(g["value"], g["contact_rate"]) for g in by_planner["kinoplan"]] == [(30, 1.0)]
 
 
 # --------------------------------------------------------------------------- identical on every executor

@@ -575,27 +575,54 @@ def _group_stats(rows: list[dict]) -> dict:
     }
 
 
+def _by_value(rows: list[dict], name: str) -> list[dict]:
+    """Statistics of ``rows`` grouped by the value of setting ``name``, in value order."""
+    groups: dict[str, list[dict]] = {}
+    order: dict[str, Any] = {}
+    for r in rows:
+        text = json.dumps(r.get(name), sort_keys=True)
+        groups.setdefault(text, []).append(r)
+        order[text] = r.get(name)
+    keys = sorted(groups, key=lambda t: _sort_key(order[t]))
+    return [{"value": order[t], **_group_stats(groups[t])} for t in keys]
+
+
+#: A swept setting with at most this many values splits the plots of the others into
+#: one series per value (more would crowd a panel); it is drawn alone otherwise.
+_MAX_SERIES = 4
+
+
 def summarise(rows: list[dict], config: SweepConfig) -> dict:
-    """Per settings point, and per value of each swept setting (over all other settings)."""
+    """Per settings point, per value of each swept setting (over all other settings), and
+    per value of each swept setting split by another one with few values (``split``)."""
     by_hash: dict[str, list[dict]] = {}
     for r in rows:
         by_hash.setdefault(r["settings_hash"], []).append(r)
+    names = config.swept or ("planner",)
     points = []
     for p in config.points:
         group = by_hash.get(settings_hash(p), [])
         if group:
-            points.append({"settings": {k: p.get(k) for k in config.swept or ("planner",)}, **_group_stats(group)})
-    marginals = {}
-    for name in config.swept or ("planner",):
-        values: dict[str, list[dict]] = {}
-        order: dict[str, Any] = {}
-        for r in rows:
-            text = json.dumps(r.get(name), sort_keys=True)
-            values.setdefault(text, []).append(r)
-            order[text] = r.get(name)
-        keys = sorted(values, key=lambda t: _sort_key(order[t]))
-        marginals[name] = [{"value": order[t], **_group_stats(values[t])} for t in keys]
-    return {"episodes": len(rows), "swept": list(config.swept), "points": points, "by_setting": marginals}
+            points.append({"settings": {k: p.get(k) for k in names}, **_group_stats(group)})
+    marginals = {name: _by_value(rows, name) for name in names}
+    split = {}
+    for name in names:
+        for other in names:
+            if other != name and 2 <= len(marginals[other]) <= _MAX_SERIES:
+                series = []
+                for g in marginals[other]:
+                    text = json.dumps(g["value"], sort_keys=True)
+                    part = [r for r in rows if json.dumps(r.get(other), sort_keys=True) == text]
+                    series.append({"value": g["value"], "groups": _by_value(part, name)})
+                split[name] = {"by": other, "series": series}
+                break
+    return {
+        "episodes": len(rows),
+        "swept": list(config.swept),
+        "points": points,
+        "by_setting": marginals,
+        "split": split,
+    }
 
 
 def _sort_key(value):
@@ -647,43 +674,70 @@ def _yerr(centre: np.ndarray, ci: np.ndarray) -> np.ndarray:
     return np.clip([centre - ci[:, 0], ci[:, 1] - centre], 0.0, None)
 
 
+_COLOURS = ("#c62828", "#1565c0", "#2e7d32", "#6a1b9a")
+
+
 def _plot(summary: dict, path: Path) -> None:
+    """One row of two panels per swept setting: contact rate and median time to goal."""
     from ..viz import style
 
     plt = style.pyplot()
     names = list(summary["by_setting"])
-    fig, axes = plt.subplots(len(names), 2, figsize=(10, 3.2 * len(names)), squeeze=False)
+    fig, axes = plt.subplots(len(names), 2, figsize=(10, 3.3 * len(names)), squeeze=False)
     for row, name in enumerate(names):
-        groups = summary["by_setting"][name]
-        values = [g["value"] for g in groups]
+        values = [g["value"] for g in summary["by_setting"][name]]
         numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
-        x = np.asarray(values, dtype=float) if numeric else np.arange(len(values), dtype=float)
-        rate = np.array([g["contact_rate"] for g in groups])
-        ci = np.array([g["contact_rate_ci95"] for g in groups])
-        ax = axes[row, 0]
-        ax.errorbar(x, rate, yerr=_yerr(rate, ci), fmt="o-", capsize=4, color="#c62828")
-        ax.set_ylim(0, max(0.05, float(np.nanmax(ci[:, 1])) * 1.15))
-        ax.set_ylabel("episodes with contact")
-        ax.set_title(f"contact rate (Wilson 95 %) vs {name}", fontsize=10)
-        ax = axes[row, 1]
-        have = [i for i, g in enumerate(groups) if g["time_to_goal_median"] is not None]
-        if have:
-            med = np.array([groups[i]["time_to_goal_median"] for i in have])
-            tci = np.array([groups[i]["time_to_goal_ci95"] for i in have])
-            ax.errorbar(x[have], med, yerr=_yerr(med, tci), fmt="o-", capsize=4, color="#1565c0")
-        ax.set_ylabel("time to goal [s]")
-        ax.set_title(f"median time to goal (bootstrap 95 %) vs {name}", fontsize=10)
+        position = {json.dumps(v, sort_keys=True): i for i, v in enumerate(values)}
+        split = summary["split"].get(name)
+        if split is None:
+            series = [(None, summary["by_setting"][name])]
+        else:
+            series = [(f"{split['by']} = {_fmt(s['value'])}", s["groups"]) for s in split["series"]]
+        span = (max(values) - min(values)) if numeric and len(values) > 1 else 1.0
+        top = 0.05
+        for k, (label, groups) in enumerate(series):
+            colour = _COLOURS[k % len(_COLOURS)]
+            colours = (colour, colour) if split is not None else _COLOURS[:2]
+            at = [json.dumps(g["value"], sort_keys=True) for g in groups]
+            x = np.array([g["value"] if numeric else position[a] for g, a in zip(groups, at, strict=True)], float)
+            x = x + (k - (len(series) - 1) / 2) * 0.012 * span  # side by side, not on top of each other
+            fmt = "o-" if numeric else "o"
+            rate = np.array([g["contact_rate"] for g in groups])
+            ci = np.array([g["contact_rate_ci95"] for g in groups])
+            top = max(top, float(np.nanmax(ci[:, 1])))
+            axes[row, 0].errorbar(x, rate, yerr=_yerr(rate, ci), fmt=fmt, capsize=4, color=colours[0], label=label)
+            have = [i for i, g in enumerate(groups) if g["time_to_goal_median"] is not None]
+            if have:
+                med = np.array([groups[i]["time_to_goal_median"] for i in have])
+                tci = np.array([groups[i]["time_to_goal_ci95"] for i in have])
+                axes[row, 1].errorbar(x[have], med, yerr=_yerr(med, tci), fmt=fmt, capsize=4, color=colours[1])
+        axes[row, 0].set_ylim(0, top * 1.15)
+        axes[row, 0].set_ylabel("episodes with contact")
+        axes[row, 0].set_title("contact rate (Wilson 95 %)", fontsize=10)
+        axes[row, 1].set_ylabel("time to goal [s]")
+        axes[row, 1].set_title("median time to goal of arrivals (bootstrap 95 %)", fontsize=10)
+        if split is not None:
+            axes[row, 0].legend(fontsize=8)
         for ax in axes[row]:
             ax.set_xlabel(name)
             if not numeric:
-                ax.set_xticks(x, [_fmt(v) for v in values])
-            elif len(x) > 2 and x.min() > 0 and x.max() / x.min() >= 8:
+                ax.set_xticks(range(len(values)), [_fmt(v) for v in values])
+                ax.set_xlim(-0.5, len(values) - 0.5)
+            elif len(values) > 2 and min(values) > 0 and max(values) / min(values) >= 8:
                 ax.set_xscale("log")
-                ax.set_xticks(x, [_fmt(v) for v in values])
+                ax.set_xticks(values, [_fmt(v) for v in values])
                 ax.minorticks_off()
     n = summary["episodes"]
-    per = {g["episodes"] for gs in summary["by_setting"].values() for g in gs}
-    fig.suptitle(f"Sweep over {n} episodes ({min(per)}–{max(per)} per point)" if per else "Sweep", fontsize=11)
+    per = [p["episodes"] for p in summary["points"]]
+    each = (
+        ""
+        if not per
+        else f" ({min(per)} per settings point)"
+        if min(per) == max(per)
+        else f" ({min(per)}–{max(per)} per settings point)"
+    )
+    head = f"Sweep over {n} episodes{each}"
+    fig.suptitle(head, fontsize=11)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
