@@ -118,8 +118,19 @@ def _parser() -> argparse.ArgumentParser:
         "suite",
         nargs="?",
         default="all",
-        choices=["all", "steering", "world", "planner", "control", "online", "orca-world", "soak", "soak-drive"],
-        help="orca-world, soak and soak-drive are not part of 'all' (they take minutes to an hour)",
+        choices=[
+            "all",
+            "steering",
+            "world",
+            "planner",
+            "control",
+            "online",
+            "orca-world",
+            "soak",
+            "soak-drive",
+            "sweep",
+        ],
+        help="orca-world, soak, soak-drive and sweep are not part of 'all' (they take minutes to an hour)",
     )
     b.add_argument("--out", type=Path, default=Path("out/bench"))
     b.add_argument("--quick", action="store_true")
@@ -131,6 +142,14 @@ def _parser() -> argparse.ArgumentParser:
         help="bench online: comma-separated rows (default all: kinoplan,paper,kinoplan-cv,sampling,"
         "static-replan,direct,orca)",
     )
+    b.add_argument("--scheduler", default=None, help="bench online on a Dask cluster, tcp://HOST:PORT")
+
+    w = sub.add_parser("sweep", help="seeded episodes over a grid of settings; resumable, local or Dask")
+    w.add_argument("--config", type=Path, required=True, help="sweep TOML: [sweep], [grid] and/or [[list]]")
+    w.add_argument("--scheduler", default=None, help="a Dask scheduler tcp://HOST:PORT (default: local processes)")
+    w.add_argument("--workers", type=_int_in(1), default=None, help="local worker processes (default: cores)")
+    w.add_argument("--out", type=Path, default=None, help="output folder (default: [sweep] output)")
+    w.add_argument("--no-plots", action="store_true", help="skip sweep.png")
     return p
 
 
@@ -192,7 +211,7 @@ def main(argv: list[str] | None = None) -> int:
             f"kinoplan {args.command}: {extra[0]}: expected an argument of `kinoplan {args.command} --help`, "
             f"got an unknown one\n",
         )
-    if args.command in ("bench", "reproduce"):
+    if args.command in ("bench", "reproduce", "sweep"):
         # Benchmarks measure compiled speed: compile even on a cold cache (see kinoplan._jit).
         os.environ.setdefault("KINOPLAN_JIT", "1")
     from .errors import InvalidInputError
@@ -221,7 +240,19 @@ def main(argv: list[str] | None = None) -> int:
             from .experiments.bench import run as run_bench
 
             planners = None if args.planners is None else [p.strip() for p in args.planners.split(",") if p.strip()]
-            run_bench(args.suite, args.out, quick=args.quick, episodes=args.episodes, seed=args.seed, planners=planners)
+            run_bench(
+                args.suite,
+                args.out,
+                quick=args.quick,
+                episodes=args.episodes,
+                seed=args.seed,
+                planners=planners,
+                scheduler=args.scheduler,
+            )
+        elif args.command == "sweep":
+            from .experiments.sweep import run_cli as run_sweep
+
+            run_sweep(args)
     except InvalidInputError as exc:
         print(f"kinoplan {args.command}: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
