@@ -91,14 +91,20 @@ class Exploding:
         return self.inner(request)
 
 
-def test_a_planner_that_raises_is_survived_by_braking_or_keeping():
-    result = _run(1, planner=Exploding(fail_after=3), max_time=8.0)
+def test_a_planner_that_raises_is_survived():
+    # Without dodges (the paper preset) the robot brakes or finishes its last safe plan.
+    result = _run(1, planner=Exploding(fail_after=3), paper=True, max_time=8.0)
     statuses = result.metrics["plan_statuses"]
     assert statuses.get("EXCEPTION:RuntimeError", 0) >= 10
-    # The robot ends at rest (it braked or finished its last safe plan), not driving on.
-    assert np.hypot(*result.velocity[-1, :2]) < 0.2
+    assert np.hypot(*result.velocity[-1, :2]) < 0.2  # at rest, not driving on
     fb = result.metrics["fallbacks"]
     assert sum(fb.values()) >= statuses["EXCEPTION:RuntimeError"]
+    # The product's safety layer dodges as well; the loop never dies of the planner. (With
+    # no planner at all for five seconds in this traffic a chaser does catch it once: the
+    # dodges are fallbacks for the moments between plans, not a planner.)
+    result = _run(1, planner=Exploding(fail_after=3), max_time=8.0)
+    assert result.metrics["plan_statuses"].get("EXCEPTION:RuntimeError", 0) >= 10
+    assert result.metrics["nav_statuses"].get("EVADING", 0) > 0
 
 
 class NeverSolves:

@@ -73,9 +73,7 @@ def run(out_dir: str | Path, *, seeds=(1, 2), rounds: int = 2) -> dict:
     print(f"{'Navigator.update() on the control thread':42s} {'median':>8s} {'p99':>8s}  p99 lateness above bare")
     for label in updates:
         s = out[label]
-        print(
-            f"{label:42s} {s['update_median_ms']:8.3f} {s['update_p99_ms']:8.3f}  {s['p99_above_bare_ms']:+.2f} ms"
-        )
+        print(f"{label:42s} {s['update_median_ms']:8.3f} {s['update_p99_ms']:8.3f}  {s['p99_above_bare_ms']:+.2f} ms")
     out_path = Path(out_dir)
     out_path.mkdir(parents=True, exist_ok=True)
     (out_path / "bench_control.json").write_text(json.dumps(out, indent=2))

@@ -87,6 +87,10 @@ class OnlineConfig:
         [s] See ``event_replan``.
     min_replan_interval : float
         Event-triggered replans are at least this far apart [s].
+    emergency_horizon : float
+        When contact is predicted within this long after a new plan could take effect
+        [s], the safety layer ranks its fallbacks at once, on the tick (a deviation is
+        visible ~0.4-0.8 s before contact, and a swerve needs ~0.3 s).
     evasion : bool
         When no plan solves, also consider dodges (maximum-acceleration swerves to either
         side, backwards, ahead) beside keep, partial plan and braking, and take the
@@ -148,6 +152,7 @@ class OnlineConfig:
     event_replan: bool = True
     contact_horizon: float = 1.5
     min_replan_interval: float = 0.05
+    emergency_horizon: float = 0.5
     evasion: bool = True
     brake_decel: float = 3.0
     safety_margin: float = 0.1
@@ -204,6 +209,7 @@ class OnlineConfig:
             "deviation_replan",
             "horizon_check",
             "contact_horizon",
+            "emergency_horizon",
             "brake_decel",
             "goal_tolerance",
             "goal_speed_tolerance",

@@ -56,7 +56,7 @@ from ..world.world import World
 from . import safety
 from .config import OnlineConfig
 from .observation import ObstacleTracker
-from .prediction import inflate, observed_world
+from .prediction import inflate, observed_world, pursuer_worlds
 from .protocol import Planner, PlanReply, PlanRequest
 from .safety import Action
 
@@ -379,10 +379,10 @@ class Navigator:
             from .planners import make_planner
 
             kwargs = {"keep_tree": True} if keep_tree and planner in ("kinoplan", "static-replan") else {}
-            return make_planner(planner, self.config.planner, rng, **kwargs)
-        if not callable(planner):
+            planner = make_planner(planner, self.config.planner, rng, **kwargs)
+        elif not callable(planner):
             raise InvalidInputError(f"planner: expected a back end name or a Planner object, got {describe(planner)}")
-        return planner
+        return Retrying(planner, self.config)
 
     def _start_worker(self) -> None:
         from .worker import PlannerWorker, ThreadWorker
@@ -422,7 +422,7 @@ class Navigator:
 
     @property
     def planner_name(self) -> str:
-        return getattr(self._planner, "name", type(self._planner).__name__)
+        return self._planner.name
 
     @property
     def worker_ready(self) -> bool:
@@ -670,6 +670,7 @@ class Navigator:
             previous = self._reference.translation.shifted(-t)
         request = PlanRequest(
             world=planning,
+            bare_world=world_bare,
             start=start,
             start_time=t_effect - t,
             goal=goal_state,
@@ -681,59 +682,9 @@ class Navigator:
         )
         flight = _InFlight(t, t_effect, reason, start, request, self._rows.copy(), self._pursuers.copy(), world_bare)
         if self._worker is None:
-            reply = self._ask(request)
-            reply = self._retry(flight, reply)
-            self._decide(flight, reply, t)
+            self._decide(flight, self._planner(request), t)
         elif self._worker.submit(request):
             self._inflight = flight
-
-    def _ask(self, request: PlanRequest) -> PlanReply:
-        tick = time.perf_counter()
-        try:
-            reply = self._planner(request)
-        except Exception as exc:  # a planner bug must not stop the robot: it is a status
-            return PlanReply(
-                solved=False,
-                status=f"EXCEPTION:{type(exc).__name__}",
-                trajectory=None,
-                compute_ms=(time.perf_counter() - tick) * 1e3,
-            )
-        if not isinstance(reply, PlanReply):
-            return PlanReply(
-                solved=False, status="BAD_REPLY", trajectory=None, compute_ms=(time.perf_counter() - tick) * 1e3
-            )
-        return reply
-
-    def _retry(self, flight: _InFlight, reply: PlanReply) -> PlanReply:
-        """In-process retries: more effort on NO_SOLUTION; the bare radii on an invalid
-        start inside a margin; an escape world when already in contact."""
-        cfg = self.config
-        request = flight.request
-        if not reply.solved and reply.status == "NO_SOLUTION" and cfg.retry_effort != 1.0:
-            again = self._ask(replace(request, effort=cfg.retry_effort))
-            reply = replace(again, compute_ms=again.compute_ms + reply.compute_ms)
-        if (
-            not reply.solved
-            and reply.status == "NO_SOLUTION"
-            and cfg.evasion
-            and request.world is not flight.world_bare
-        ):
-            # Boxed in by the margins and growth: a plan against the bare prediction still
-            # beats a blind swerve (it is checked against every robot where it will be).
-            bare = inflate(flight.world_bare, 0.5 * cfg.safety_margin, 0.0, 0.0)
-            again = self._ask(replace(request, world=bare))
-            if again.solved:
-                reply = replace(again, status=f"BARE:{again.status}", compute_ms=again.compute_ms + reply.compute_ms)
-        if not reply.solved and reply.status in ("INVALID_START", "INVALID_GOAL"):
-            again = self._ask(replace(request, world=flight.world_bare))
-            reply = replace(again, compute_ms=again.compute_ms + reply.compute_ms)
-        if not reply.solved and reply.status == "INVALID_START":
-            escape = _escape_world(flight.world_bare, flight.start, request.start_time)
-            if escape is not None:
-                again = self._ask(replace(request, world=escape))
-                status = f"ESCAPE:{again.status}" if again.solved else reply.status
-                reply = replace(again, status=status, compute_ms=again.compute_ms + reply.compute_ms)
-        return reply
 
     def _collect(self, t: float) -> None:
         """Wall clock: pick up the worker's reply, if it has come."""
@@ -789,10 +740,11 @@ class Navigator:
         t_e = max(flight.t_effect, t_now)
         start = self._reference.translation.state(t_e)
         candidates = self._candidates(t_s, t_e, start, reply.partial)
-        world_bare = flight.world_bare
-        best, _ = safety.choose(
-            candidates, self._planning_world(world_bare), world_bare, t_e - t_s + self.config.horizon_check
+        horizon = t_e - t_s + self.config.horizon_check
+        bares, plannings = self._judging_worlds(
+            flight.world_bare, flight.pursuers, flight.obstacles, candidates, horizon
         )
+        best, _ = safety.choose(candidates, plannings, bares, horizon)
         action, traj = candidates[best]
         traj = traj.shifted(t_s)
         record = self._record(flight, reply, action, None if action is Action.KEEP else traj)
@@ -801,6 +753,15 @@ class Navigator:
             if t_now >= t_e - 1e-9:
                 self._adopt(self._pending, t_now)
                 self._pending = None
+
+    def _judging_worlds(self, world_bare: World, pursuers, rows, candidates, horizon: float):
+        """Per candidate, the bare and the planning prediction in which every pursuer
+        chases that candidate (one shared pair when nobody pursues)."""
+        if pursuers is None or not np.any(pursuers):
+            return world_bare, self._planning_world(world_bare)
+        extended = [safety.extend(traj, horizon) for _, traj in candidates]
+        bares = pursuer_worlds(world_bare, pursuers, rows, extended, horizon + 0.1)
+        return bares, [self._planning_world(w) for w in bares]
 
     def _candidates(self, t_s: float, t_e: float, start: np.ndarray, partial: Trajectory | None):
         """Fallback candidates from ``start`` at ``t_e``, in the snapshot frame (t_s = 0)."""
@@ -829,7 +790,7 @@ class Navigator:
         """The reference is predicted to collide before a new plan could help: rank the
         fallbacks from now, on this tick."""
         pending_ok = self._pending is not None and self._pending.record.action is Action.NEW
-        soon = t + self._lead() + 0.25
+        soon = t + self._lead() + self.config.emergency_horizon
         if threat >= soon and (pending_ok or self._worker is None or self._inflight is not None):
             return
         if threat >= t + self.config.contact_horizon:
@@ -846,7 +807,9 @@ class Navigator:
             now = self._reference.translation.after(t)
             waiting = pend.after(t) if pend.t0 <= t else Trajectory.concatenate([_until(now, pend.t0), pend])
             candidates.insert(1, (Action.NEW, waiting.shifted(-t)))
-        best, _ = safety.choose(candidates, self._planning_world(world_bare), world_bare, self.config.horizon_check)
+        horizon = self.config.horizon_check
+        bares, plannings = self._judging_worlds(world_bare, self._pursuers, self._rows, candidates, horizon)
+        best, _ = safety.choose(candidates, plannings, bares, horizon)
         action, traj = candidates[best]
         if action in (Action.KEEP, Action.NEW):
             return
@@ -885,6 +848,75 @@ class Navigator:
             except InvalidInputError:
                 pass  # a moving start that cannot be slowed to end exactly then: turn at once
         return prof
+
+
+class Retrying:
+    """A planner back end with the runtime's retry chain, run where the planner runs (in
+    process on the sim clock, inside the worker on the wall clock):
+
+    1. NO_SOLUTION: once more with ``retry_effort`` times the work;
+    2. still NO_SOLUTION (boxed in by margins and growth): against the bare prediction
+       with half the margin — a plan checked against every robot where it will be
+       beats a blind swerve;
+    3. INVALID_START / INVALID_GOAL inside a margin: against the bare radii;
+    4. INVALID_START (already touching): against an escape world where the touching
+       robots are shrunk to the current separation, so the plan can leave but not go
+       deeper.
+
+    A back end that raises or returns something other than a ``PlanReply`` yields an
+    unsolved reply (``EXCEPTION:<type>``, ``BAD_REPLY``): a planner bug never stops the
+    robot. Every attempt's compute time is charged.
+    """
+
+    def __init__(self, planner: Planner, config: OnlineConfig):
+        self.planner = planner
+        self.config = config
+        self.name = getattr(planner, "name", type(planner).__name__)
+
+    def warmup(self) -> None:
+        if hasattr(self.planner, "warmup"):
+            self.planner.warmup()
+
+    def _ask(self, request: PlanRequest) -> PlanReply:
+        tick = time.perf_counter()
+        try:
+            reply = self.planner(request)
+        except Exception as exc:
+            return PlanReply(
+                solved=False,
+                status=f"EXCEPTION:{type(exc).__name__}",
+                trajectory=None,
+                compute_ms=(time.perf_counter() - tick) * 1e3,
+            )
+        if not isinstance(reply, PlanReply):
+            return PlanReply(
+                solved=False, status="BAD_REPLY", trajectory=None, compute_ms=(time.perf_counter() - tick) * 1e3
+            )
+        return reply
+
+    def __call__(self, request: PlanRequest) -> PlanReply:
+        cfg = self.config
+        bare = request.bare_world
+        reply = self._ask(request)
+        if not reply.solved and reply.status == "NO_SOLUTION" and cfg.retry_effort != 1.0:
+            again = self._ask(replace(request, effort=cfg.retry_effort))
+            reply = replace(again, compute_ms=again.compute_ms + reply.compute_ms)
+        if bare is None:
+            return reply
+        if not reply.solved and reply.status == "NO_SOLUTION" and cfg.evasion and request.world is not bare:
+            again = self._ask(replace(request, world=inflate(bare, 0.5 * cfg.safety_margin, 0.0, 0.0)))
+            if again.solved:
+                reply = replace(again, status=f"BARE:{again.status}", compute_ms=again.compute_ms + reply.compute_ms)
+        if not reply.solved and reply.status in ("INVALID_START", "INVALID_GOAL"):
+            again = self._ask(replace(request, world=bare))
+            reply = replace(again, compute_ms=again.compute_ms + reply.compute_ms)
+        if not reply.solved and reply.status == "INVALID_START":
+            escape = _escape_world(bare, request.start, request.start_time)
+            if escape is not None:
+                again = self._ask(replace(request, world=escape))
+                status = f"ESCAPE:{again.status}" if again.solved else reply.status
+                reply = replace(again, status=status, compute_ms=again.compute_ms + reply.compute_ms)
+        return reply
 
 
 def _until(traj: Trajectory, t_end: float) -> Trajectory:

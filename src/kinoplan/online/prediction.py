@@ -25,7 +25,38 @@ from ..world.field import Field
 from ..world.obstacles import MovingCircle, TrajectoryObstacle
 from ..world.world import World
 
-__all__ = ["inflate", "observed_world", "pursuit_path", "turning_path"]
+__all__ = ["inflate", "observed_world", "pursuer_worlds", "pursuit_path", "pursuit_states", "turning_path"]
+
+
+def pursuit_states(row: np.ndarray, goals: np.ndarray, dt: float, *, max_accel: float = 2.0) -> np.ndarray:
+    """Integrated pursuit of ``M`` targets at once: ``goals`` (M, n, 2) are the target
+    positions at ``n`` instants ``dt`` apart; returns the pursuer's states (M, n, 4).
+
+    The pursuer keeps its speed and turns its velocity towards the target at up to
+    ``max_accel`` [m/s²] (pure pursuit with a turn-rate limit ``max_accel / speed``); once
+    within a step of the target it stays on it.
+    """
+    m, n = goals.shape[0], goals.shape[1]
+    p = np.broadcast_to(np.asarray(row[:2], dtype=np.float64), (m, 2)).copy()
+    v = np.broadcast_to(np.asarray(row[2:4], dtype=np.float64), (m, 2)).copy()
+    speed = float(np.hypot(row[2], row[3]))
+    out = np.empty((m, n, 4))
+    out[:, 0, :2], out[:, 0, 2:] = p, v
+    limit = max_accel * dt
+    for k in range(1, n):
+        to = goals[:, k - 1] - p
+        dist = np.hypot(to[:, 0], to[:, 1])
+        if speed > 1e-9:
+            desired = to / np.maximum(dist, 1e-12)[:, None] * speed
+            dv = desired - v
+            mag = np.hypot(dv[:, 0], dv[:, 1])
+            dv *= np.minimum(1.0, limit / np.maximum(mag, 1e-12))[:, None]
+            v = v + dv
+            v *= (speed / np.maximum(np.hypot(v[:, 0], v[:, 1]), 1e-12))[:, None]  # it keeps its speed
+        caught = dist <= speed * dt
+        p = np.where(caught[:, None], goals[:, k - 1], p + v * dt)
+        out[:, k, :2], out[:, k, 2:] = p, v
+    return out
 
 
 def pursuit_path(
@@ -34,38 +65,35 @@ def pursuit_path(
     """The predicted path of a pursuer ``row`` ``[x, y, vx, vy, radius]`` chasing ``target``.
 
     Times are in the world frame whose 0 is the observation; ``target`` is read at
-    ``t0 + s`` (it is in the caller's absolute time base). The pursuer keeps its speed and
-    turns its velocity towards the target's position at up to ``max_accel`` [m/s²]
-    (pure pursuit with a turn-rate limit ``max_accel / speed``), integrated in steps of
-    ``step`` seconds over ``horizon``.
+    ``t0 + s`` (it is in the caller's absolute time base). See :func:`pursuit_states`;
+    integrated in steps of ``step`` seconds over ``horizon``.
     """
     n = max(2, math.ceil(horizon / step) + 1)
     times = np.linspace(0.0, horizon, n)
-    dt = times[1] - times[0]
-    goal = target.state(t0 + times)[:, :2]
-    p = np.array(row[:2], dtype=np.float64)
-    v = np.array(row[2:4], dtype=np.float64)
-    speed = float(np.hypot(*v))
-    states = np.empty((n, 4))
-    states[0] = [p[0], p[1], v[0], v[1]]
-    for k in range(1, n):
-        to = goal[k - 1] - p
-        dist = float(np.hypot(*to))
-        if dist > 1e-9 and speed > 1e-9:
-            desired = to / dist * speed
-            dv = desired - v
-            mag = float(np.hypot(*dv))
-            limit = max_accel * dt
-            if mag > limit:
-                dv *= limit / mag
-            v = v + dv
-            v *= speed / max(float(np.hypot(*v)), 1e-12)  # it keeps its speed
-        p_next = p + v * dt
-        if dist <= speed * dt:  # caught up: it stays on the target
-            p_next = goal[k - 1].copy()
-        p = p_next
-        states[k] = [p[0], p[1], v[0], v[1]]
+    goals = target.state(t0 + times)[None, :, :2]
+    states = pursuit_states(row, goals, times[1] - times[0], max_accel=max_accel)[0]
     return Trajectory.from_states(states, times)
+
+
+def pursuer_worlds(
+    world: World, pursuers: np.ndarray, rows: np.ndarray, candidates: list, horizon: float, step: float = 0.1
+) -> list[World]:
+    """One world per candidate trajectory (the world's time frame), in which every pursuer
+    chases *that* candidate: a swerve is judged against a chaser that follows it."""
+    idx = np.flatnonzero(pursuers)
+    if idx.size == 0 or not candidates:
+        return [world] * len(candidates)
+    n = max(2, math.ceil(horizon / step) + 1)
+    times = np.linspace(0.0, horizon, n)
+    goals = np.stack([traj.state(times)[:, :2] for traj in candidates])  # (M, n, 2)
+    paths = {k: pursuit_states(rows[k], goals, times[1] - times[0]) for k in idx}
+    out = []
+    for m in range(len(candidates)):
+        obstacles = list(world.obstacles)
+        for k in idx:
+            obstacles[k] = TrajectoryObstacle(Trajectory.from_states(paths[k][m], times), float(rows[k, 4]))
+        out.append(world.with_obstacles(obstacles))
+    return out
 
 
 def turning_path(row: np.ndarray, accel: np.ndarray, top_speed: float, *, accel_time: float = 1.0) -> Trajectory:

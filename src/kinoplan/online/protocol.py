@@ -41,6 +41,8 @@ class PlanRequest:
         Extra states to try first (e.g. the straight cruise profile's corners).
     max_speed, max_accel : float
         Hard limits [m/s, m/s²] the plan must respect (``inf``: soft limits only).
+    bare_world : World or None
+        The same prediction without margins and growth, for the runtime's retries.
     """
 
     world: World
@@ -53,6 +55,7 @@ class PlanRequest:
     seeds: np.ndarray | None = None
     max_speed: float = float("inf")
     max_accel: float = float("inf")
+    bare_world: World | None = None
 
 
 @dataclass(frozen=True)

@@ -121,23 +121,38 @@ def _sampled_clearance(world: World, traj: Trajectory, step: float = 0.05) -> fl
 
 
 def choose(
-    candidates: list[tuple[Action, Trajectory]], world_planning: World, world_bare: World, horizon_end: float
+    candidates: list[tuple[Action, Trajectory]],
+    world_planning: World | list[World],
+    world_bare: World | list[World],
+    horizon_end: float,
+    soon: float = 1.0,
+    min_gap: float = 0.05,
 ) -> tuple[int, float]:
     """Index of the best candidate and its first contact against ``world_bare`` [s or inf].
 
-    Ranking: clear of the planning prediction, then clear of the bare one; among those
-    that collide, the one that keeps the most clearance (the least penetration, sampled),
-    then the latest first contact; ties keep the candidates' order. Worlds share the
-    candidates' time base (``t = 0`` at the observation).
+    Ranking: clear of the planning prediction, then clear of the bare one by at least
+    ``min_gap`` [m] (sampled); among those
+    that collide, the latest first contact — counted only up to ``soon`` seconds after
+    the candidates start, since the robot replans long before a later one — then the
+    one that keeps the most clearance (the least penetration, sampled); ties keep the
+    candidates' order. Worlds share the candidates' time base (``t = 0`` at the
+    observation); either world may be a list with one world per candidate (pursuers
+    that chase each candidate, :func:`~kinoplan.online.prediction.pursuer_worlds`).
     """
+    m = len(candidates)
+    plannings = world_planning if isinstance(world_planning, list) else [world_planning] * m
+    bares = world_bare if isinstance(world_bare, list) else [world_bare] * m
     best, best_key, best_contact = 0, None, math.inf
+    t_start = min(traj.t0 for _, traj in candidates) if candidates else 0.0
     for i, (_action, traj) in enumerate(candidates):
         probe = extend(traj, horizon_end)
-        contact = world_bare.first_contact(probe)
-        clear = math.isinf(contact)
-        margin_clear = clear and math.isinf(world_planning.first_contact(probe))
-        depth = 0.0 if clear else round(_sampled_clearance(world_bare, probe), 3)
-        key = (margin_clear, clear, depth, contact, -i)
+        contact = bares[i].first_contact(probe)
+        gap = _sampled_clearance(bares[i], probe)
+        clear = math.isinf(contact) and gap >= min_gap  # a razor-thin pass is no pass
+        margin_clear = clear and math.isinf(plannings[i].first_contact(probe))
+        early = 0.0 if clear else round(min(contact - t_start, soon), 2)
+        depth = 0.0 if clear else round(gap, 3)
+        key = (margin_clear, clear, early, depth, -i)
         if best_key is None or key > best_key:
             best, best_key, best_contact = i, key, contact
     return best, best_contact
