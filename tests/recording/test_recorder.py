@@ -118,13 +118,15 @@ def test_recorder_refuses_no_sink_and_bad_time(tmp_path):
     with pytest.raises(InvalidInputError, match="mcap"):
         Recorder()
     with Recorder(mcap=tmp_path / "x.mcap") as rec, pytest.raises(InvalidInputError, match="t: expected a finite"):
-        rec.tick(float("nan"), pose=[0, 0, 0], velocity=[0, 0, 0], ref_pose=[0, 0, 0], ref_velocity=[0, 0, 0], command=[0, 0, 0])
+        zeros = [0.0, 0.0, 0.0]
+        rec.tick(float("nan"), pose=zeros, velocity=zeros, ref_pose=zeros, ref_velocity=zeros, command=zeros)
 
 
 def test_live_server_on_loopback_streams_channels():
-    websockets = pytest.importorskip("websockets", reason="websockets not installed (test extra)") if not _IN_CI else None
-    if websockets is None:
-        import websockets
+    if not _IN_CI:
+        pytest.importorskip("websockets", reason="websockets not installed (test extra)")
+    import websockets
+
     rec = Recorder(live=True, port=0)
     try:
         port = rec.port

@@ -96,9 +96,7 @@ def _foxglove():
         import foxglove.channels
         import foxglove.messages
     except ImportError as exc:  # pragma: no cover - exercised only without the extra
-        raise ImportError(
-            'kinoplan.recording needs foxglove-sdk: pip install "kinoplan[foxglove]"'
-        ) from exc
+        raise ImportError('kinoplan.recording needs foxglove-sdk: pip install "kinoplan[foxglove]"') from exc
     return foxglove
 
 
@@ -302,9 +300,8 @@ class Recorder:
                 head_diameter=0.12,
                 color=self._color(_GOAL),
             )
-            entities.append(
-                self._entity(t, "goal", cylinders=[self._disc(g[0], g[1], self.robot_radius, _GOAL, 0.02)], arrows=[arrow])
-            )
+            disc = self._disc(g[0], g[1], self.robot_radius, _GOAL, 0.02)
+            entities.append(self._entity(t, "goal", cylinders=[disc], arrows=[arrow]))
         self._log_scene("/field", t, entities)
 
     def tick(self, t, *, pose, velocity, ref_pose, ref_velocity, command, obstacles=None) -> None:
