@@ -17,7 +17,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from .episode import _Progress, episode, summary_line, write_outputs
+from .episode import _Progress, episode, record_outputs, summary_line, write_outputs
 
 __all__ = ["run"]
 
@@ -29,6 +29,7 @@ def run(
     animation: bool = True,
     max_time: float | None = None,
     clock: str = "sim",
+    recording: dict | None = None,
 ) -> dict:
     from .. import viz
 
@@ -48,9 +49,12 @@ def run(
         result = episode(seed=seed, planner="kinoplan", clock=clock, sections=sections, keep_tree=True, progress=bar)
     finally:
         bar.close()
-    print(f"episode simulated in {time.perf_counter() - tick:.1f} s wall time")
+    wall = time.perf_counter() - tick
+    print(f"episode simulated in {wall:.1f} s wall time")
     print(summary_line(result.metrics))
     files = [write_outputs(result, out)]
+    if recording:
+        files.extend(record_outputs(result, recording, wall))
     steps = [
         ("tracking.png", viz.plot_tracking),
         ("snapshots.png", viz.plot_snapshots),

@@ -13,6 +13,7 @@ import dataclasses
 import json
 import math
 import sys
+import time
 import tomllib
 from pathlib import Path
 
@@ -27,7 +28,7 @@ from ..sim import PAPER_GOAL, paper_config, paper_scenario
 from ..sim.config import SimConfig
 from ..tracking.pi_tracker import TrackerConfig
 
-__all__ = ["episode", "load_config", "run_cli", "write_outputs"]
+__all__ = ["episode", "load_config", "record_outputs", "run_cli", "write_outputs"]
 
 _SECTIONS = {"planner": PlannerConfig, "tracker": TrackerConfig, "sim": SimConfig, "online": OnlineConfig}
 
@@ -113,6 +114,30 @@ def write_outputs(result: EpisodeResult, out: Path) -> Path:
     return path
 
 
+def record_outputs(result: EpisodeResult, recording: dict, episode_wall_s: float) -> list[Path]:
+    """``--record FILE.mcap`` / ``--live``: write the episode for Foxglove, after the run
+    (the episode itself is not slowed), and report what that cost against its wall time.
+
+    ``--live`` serves ``ws://host:port`` and streams the episode at its own pace; on a
+    terminal the server stays up until Enter, so a viewer can still scrub the last frame.
+    """
+    from ..recording import record_episode
+
+    path, live = recording.get("path"), bool(recording.get("live"))
+    if live:
+        print(f"Foxglove live: open connection ws://{recording['host']}:{recording['port']}")
+    summary = record_episode(
+        result, path, live=live, host=recording["host"], port=recording["port"], realtime=live, linger=live
+    )
+    if path is not None:
+        share = 100.0 * summary.wall_s / episode_wall_s if episode_wall_s > 0 else float("nan")
+        print(
+            f"recording -> {path} ({summary.messages} messages, {summary.wall_s * 1e3:.0f} ms, "
+            f"{share:.1f} % of the episode's {episode_wall_s:.2f} s wall time)"
+        )
+    return [] if path is None else [Path(path)]
+
+
 class _Progress:
     """A one-line terminal progress bar over simulated time (tqdm when available).
 
@@ -161,6 +186,7 @@ def run_cli(args) -> dict:
     sections = load_config(args.config)
     online = sections.get("online", OnlineConfig())
     bar = _Progress(online.max_time, f"simulate ({args.planner}, {args.clock} clock)")
+    tick = time.perf_counter()
     try:
         result = episode(
             seed=args.seed,
@@ -171,10 +197,14 @@ def run_cli(args) -> dict:
             clock=args.clock,
             sections=sections,
             progress=bar,
+            keep_tree=getattr(args, "record", None) is not None or getattr(args, "live", False),
         )
     finally:
         bar.close()
+    wall = time.perf_counter() - tick
     path = write_outputs(result, args.out)
     print(summary_line(result.metrics))
+    if getattr(args, "record", None) is not None or getattr(args, "live", False):
+        record_outputs(result, {"path": args.record, "live": args.live, "host": args.host, "port": args.port}, wall)
     print(f"metrics -> {path}")
     return result.metrics

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -171,7 +172,10 @@ class Recorder:
         self._ctx = fox.Context()
         self._writer = None
         self._server = None
-        self._t_last = -math.inf
+        self._colors: dict = {}
+        self._sizes: dict = {}
+        self._identity = self._m.Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)
+        self._origin = self._m.Pose(position=self._m.Vector3(x=0.0, y=0.0, z=0.0), orientation=self._identity)
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self._writer = fox.open_mcap(self.path, allow_overwrite=True, context=self._ctx)
@@ -223,26 +227,33 @@ class Recorder:
         ns = self._ns(t)
         return self._m.Timestamp(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000)
 
+    # Message objects are immutable, so colours, orientations and sizes are built once
+    # and shared: about half of the cost of a tick otherwise.
     def _color(self, rgba):
-        r, g, b, a = rgba
-        return self._m.Color(r=r, g=g, b=b, a=a)
+        c = self._colors.get(rgba)
+        if c is None:
+            r, g, b, a = rgba
+            c = self._colors[rgba] = self._m.Color(r=r, g=g, b=b, a=a)
+        return c
 
     def _quat(self, theta: float):
+        if theta == 0.0:
+            return self._identity
         return self._m.Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * theta), w=math.cos(0.5 * theta))
 
     def _pose(self, x: float, y: float, z: float = 0.0, theta: float = 0.0):
         m = self._m
         return m.Pose(position=m.Vector3(x=float(x), y=float(y), z=float(z)), orientation=self._quat(theta))
 
-    def _points(self, xy: np.ndarray, z: float = 0.02) -> list:
+    def _points(self, xy, z: float = 0.02) -> list:
         p3 = self._m.Point3
-        return [p3(x=float(x), y=float(y), z=z) for x, y in np.asarray(xy, dtype=np.float64).reshape(-1, 2)]
+        return [p3(x=x, y=y, z=z) for x, y in np.asarray(xy, dtype=np.float64).reshape(-1, 2).tolist()]
 
     def _line(self, xy, rgba, *, kind: str = "LineStrip", thickness: float = 0.04, z: float = 0.02):
         m = self._m
         return m.LinePrimitive(
             type=getattr(m.LinePrimitiveLineType, kind),
-            pose=self._pose(0.0, 0.0),
+            pose=self._origin,
             thickness=thickness,
             points=self._points(xy, z),
             color=self._color(rgba),
@@ -250,9 +261,13 @@ class Recorder:
 
     def _disc(self, x, y, radius, rgba, height=_HEIGHT):
         m = self._m
+        key = (float(radius), height)
+        size = self._sizes.get(key)
+        if size is None:
+            size = self._sizes[key] = m.Vector3(x=2.0 * key[0], y=2.0 * key[0], z=height)
         return m.CylinderPrimitive(
             pose=self._pose(x, y, 0.5 * height),
-            size=m.Vector3(x=2.0 * radius, y=2.0 * radius, z=height),
+            size=size,
             bottom_scale=1.0,
             top_scale=1.0,
             color=self._color(rgba),
@@ -346,10 +361,11 @@ class Recorder:
             [self._entity(t, "reference", cylinders=[self._disc(ref[0], ref[1], self.robot_radius, _REFERENCE, 0.05)])],
         )
         obs = np.zeros((0, 5)) if obstacles is None else np.asarray(obstacles, dtype=np.float64).reshape(-1, 5)
-        discs = [self._disc(o[0], o[1], o[4], _OBSTACLE) for o in obs]
-        # Velocity as a line over one second ahead: the constant-velocity model the planner uses.
-        arrows = [self._line([o[:2], o[:2] + o[2:4]], _OBSTACLE, z=_HEIGHT + 0.01) for o in obs if np.any(o[2:4])]
-        self._log_scene("/obstacles", t, [self._entity(t, "obstacles", cylinders=discs, lines=arrows)])
+        discs = [self._disc(x, y, rho, _OBSTACLE) for x, y, _, _, rho in obs.tolist()]
+        # Velocities as segments one second long: the constant-velocity model the planner uses.
+        seg = np.stack([obs[:, :2], obs[:, :2] + obs[:, 2:4]], axis=1).reshape(-1, 2)
+        lines = [self._line(seg, _OBSTACLE, kind="LineList", z=_HEIGHT + 0.01)] if len(obs) else []
+        self._log_scene("/obstacles", t, [self._entity(t, "obstacles", cylinders=discs, lines=lines)])
         err = ref - pose
         err_heading = math.remainder(float(err[2]), 2.0 * math.pi)
         row = dict(
@@ -439,6 +455,7 @@ def record_episode(
     host: str = "127.0.0.1",
     port: int = 8765,
     realtime: bool = False,
+    linger: bool = False,
     start_ns: int | None = None,
 ) -> RecordingSummary:
     """Write an :class:`~kinoplan.online.loop.EpisodeResult` to ``path`` (MCAP) and/or
@@ -459,6 +476,9 @@ def record_episode(
         See :class:`Recorder`.
     realtime : bool, default False
         Pace the messages at the episode's own speed (for ``live`` viewers).
+    linger : bool, default False
+        With ``live``, keep serving after the last message until Enter is pressed (only
+        when standard input is a terminal).
 
     Returns
     -------
@@ -472,6 +492,8 @@ def record_episode(
     with Recorder(mcap=path, live=live, host=host, port=port, robot_radius=robot_radius, start_ns=start_ns) as rec:
         _replay(rec, result, field, realtime)
         messages = rec.messages
+        if live and linger and sys.stdin is not None and sys.stdin.isatty():
+            input("episode streamed; press Enter to stop the Foxglove server ")
     return RecordingSummary(None if path is None else Path(path), messages, time.perf_counter() - wall0)
 
 

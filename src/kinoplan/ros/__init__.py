@@ -1,0 +1,23 @@
+"""kinoplan.ros: ROS 1 nodes around the :class:`~kinoplan.Navigator` and kinoplan's simulator.
+
+An adapter (DESIGN.md "Layers"): the nodes convert messages and call the runtime; every
+decision (planning, tracking, fallbacks, obstacle velocity estimates) stays in the
+``Navigator``. ``import kinoplan`` never imports this package, and importing it does not
+import ``rospy``: that happens when a node is built (:mod:`kinoplan.ros._rospy` finds
+Debian's ROS 1 packages for a venv interpreter).
+
+* :mod:`kinoplan.ros.conversions` — messages to arrays and back (no ROS needed to read).
+* :mod:`kinoplan.ros.node` — ``kinoplan ros``: odometry, goal and obstacles in; body-frame
+  ``cmd_vel`` at 60 Hz, the plan, markers and a status out.
+* :mod:`kinoplan.ros.sim_node` — ``kinoplan ros-sim``: the paper's scenario as a node
+  (odometry, obstacles, ``/clock``; takes ``cmd_vel``).
+
+A ROS 2 node would be a sibling of :mod:`~kinoplan.ros.node` of the same size: the
+conversions read messages by field name, and ROS 2's messages have the same fields.
+"""
+
+from __future__ import annotations
+
+from ._rospy import RosUnavailableError, ros_available
+
+__all__ = ["RosUnavailableError", "ros_available"]
