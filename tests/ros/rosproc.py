@@ -1,0 +1,89 @@
+"""Run ``kinoplan ros`` / ``kinoplan ros-sim`` as separate processes (rospy allows one
+node per process) and listen to their topics from the test's own node."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+
+class Proc:
+    """``python -m kinoplan ARGS`` with the master's environment; stopped with SIGINT
+    (as Ctrl-C), so the node shuts down cleanly and prints its summary."""
+
+    def __init__(self, args: list[str], env: dict):
+        self.args = args
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "kinoplan", *args],
+            env=dict(env, PYTHONUNBUFFERED="1"),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+        self.lines: list[str] = []
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        for line in self.proc.stdout:
+            self.lines.append(line.rstrip("\n"))
+
+    def stop(self, timeout: float = 10.0) -> int:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self._reader.join(timeout=2.0)
+        return self.proc.returncode
+
+    @property
+    def output(self) -> str:
+        return "\n".join(self.lines[-40:])
+
+
+class Listener:
+    """Keeps every message of one topic with its receipt time (``time.perf_counter``)."""
+
+    def __init__(self, rospy, topic: str, msg_type):
+        self.lock = threading.Lock()
+        self.items: list[tuple[float, object]] = []
+        self.sub = rospy.Subscriber(topic, msg_type, self._on, tcp_nodelay=True)
+
+    def _on(self, msg) -> None:
+        with self.lock:
+            self.items.append((time.perf_counter(), msg))
+
+    def latest(self):
+        with self.lock:
+            return self.items[-1][1] if self.items else None
+
+    def snapshot(self) -> list[tuple[float, object]]:
+        with self.lock:
+            return list(self.items)
+
+    def wait(self, predicate=lambda msg: True, timeout: float = 10.0, proc: Proc | None = None, new_only=False):
+        """The first message (of those after this call, with ``new_only``) that satisfies ``predicate``."""
+        deadline = time.monotonic() + timeout
+        with self.lock:
+            seen = len(self.items) if new_only else 0
+        while time.monotonic() < deadline:
+            with self.lock:
+                new = self.items[seen:]
+                seen = len(self.items)
+            for _, msg in new:
+                if predicate(msg):
+                    return msg
+            if proc is not None and proc.proc.poll() is not None:
+                raise AssertionError(f"{proc.args} exited with {proc.proc.returncode}:\n{proc.output}")
+            time.sleep(0.01)
+        extra = f"\n{proc.output}" if proc is not None else ""
+        raise AssertionError(f"{self.sub.name}: no matching message in {timeout} s (last: {self.latest()}){extra}")
+
+    def close(self) -> None:
+        self.sub.unregister()
