@@ -86,6 +86,7 @@ def _parser() -> argparse.ArgumentParser:
     rs.add_argument("--obstacles", type=_nonnegative_int, default=8)
     rs.add_argument("--obstacle-speed", type=_nonnegative_float, default=1.5)
     rs.add_argument("--max-time", type=_nonnegative_float, default=None, help="stop after this many simulated s")
+    rs.add_argument("--stop-at-goal", action="store_true", help="end 0.5 s after arrival, as an episode does")
     rs.add_argument("--sim-time", action="store_true", help="set /use_sim_time and publish /clock")
     rs.add_argument("--no-obstacle-velocities", action="store_true", help="obstacles without velocities")
 

@@ -57,6 +57,12 @@ from ._rospy import import_rospy
 __all__ = ["NavigatorNode", "NodeConfig", "NodeStatus", "bare_ticker_lateness", "run"]
 
 
+#: Lateness [s] past which the control loop drops missed ticks instead of catching up.
+#: Shorter stalls (this class of machine shows 40 ms at p99 even for an empty ticker) are
+#: caught up, so that ``cmd_vel`` keeps its rate to well within 1 %.
+_RESYNC = 0.25
+
+
 class NodeStatus(enum.Enum):
     """What the node reports when it does not pass the Navigator's command through."""
 
@@ -172,6 +178,7 @@ class NavigatorNode:
         self._last_status_pub = -math.inf
         self._last_plan = None
         self._last_t = -math.inf
+        self._t0: float | None = None  # ROS time of the first tick: the Navigator's t = 0
         self._tf = None
         try:
             import tf2_ros
@@ -273,14 +280,14 @@ class NavigatorNode:
         if not text.startswith("REJECTED"):
             self.status = text
 
-    def _publish_command(self, body, stamp: float, now: float) -> None:
+    def _publish_command(self, body, stamp: float, now: float, *, measure: bool = False) -> None:
         twist = conv.twist_from_body(body)
         self._cmd.publish(twist)
         stamped = self._TwistStamped(twist=twist)
         stamped.header.frame_id = self.config.base_frame
         stamped.header.stamp = self.rospy.Time.from_sec(stamp) if stamp > 0 else self.rospy.Time(0)
         self._cmd_stamped.publish(stamped)
-        if stamp > 0:
+        if measure:  # the age of the odometry a driving command answers
             self.command_age_ms.append((self.rospy.get_time() - stamp) * 1e3)
 
     def _stop_robot(self, status: NodeStatus | str, detail: str = "", stamp: float = 0.0, now: float = 0.0) -> None:
@@ -299,6 +306,8 @@ class NavigatorNode:
         if now <= self._last_t:
             return  # the clock has not advanced (sim time): the Navigator needs increasing t
         self._last_t = now
+        if self._t0 is None:
+            self._t0 = now
         with self._in.lock:
             odom, odom_error, obstacles, goal = self._in.odom, self._in.odom_error, self._in.obstacles, self._in.goal
             self._in.goal = None
@@ -328,17 +337,19 @@ class NavigatorNode:
             if obstacles[2] is not None:
                 kwargs["obstacle_ids"] = obstacles[2]
         try:
-            cmd = self.nav.update(now, pose=pose, velocity=velocity, **kwargs)
+            # Seconds since the first tick, not since 1970: the reference's polynomials keep
+            # their precision (ROS wall time is ~1.8e9 s).
+            cmd = self.nav.update(now - self._t0, pose=pose, velocity=velocity, **kwargs)
         except InvalidInputError as exc:
             return self._stop_robot(NodeStatus.NAV_ERROR, str(exc), stamp, now)
-        self._publish_command(cmd.body, stamp, now)
+        self._publish_command(cmd.body, stamp, now, measure=True)
         self._publish_status(cmd.status.name)
         plan = getattr(self.nav, "last_plan", None)
         if plan is not None and plan is not self._last_plan:
             self._last_plan = plan
-            self._viz.put(("plan", now, plan, self.nav.trajectory))
+            self._viz.put(("plan", now - self._t0, plan, self.nav.trajectory))
         if self._recorder is not None:
-            self._viz.put(("tick", now, pose, velocity, np.asarray(cmd.body), self.nav.trajectory, kwargs))
+            self._viz.put(("tick", now - self._t0, pose, velocity, np.asarray(cmd.body), self.nav.trajectory, kwargs))
 
     # ------------------------------------------------------------------ threads
     def start(self) -> NavigatorNode:
@@ -368,7 +379,7 @@ class NavigatorNode:
             if delay > 0:
                 time.sleep(delay)
             late = time.perf_counter() - due
-            if late > 2 * period:  # a stall (suspended process): resume the schedule, no burst
+            if late > _RESYNC:  # a long stall (suspended process): resume the schedule, no burst
                 k = int((time.perf_counter() - t0) / period)
                 due = t0 + k * period
                 late = time.perf_counter() - due
@@ -402,18 +413,24 @@ class NavigatorNode:
             except Exception as exc:  # visualisation never stops the robot
                 self.rospy.logwarn(f"kinoplan ros: visualisation failed: {exc!r}")
 
-    def _publish_plan(self, now, plan, trajectory) -> None:
-        stamp = self.rospy.Time.from_sec(now)
+    def _publish_plan(self, t, plan, trajectory) -> None:
+        """Path and markers of a new plan cycle; ``t`` and the trajectory are in the
+        Navigator's time (seconds since the first tick)."""
+        t0 = self._t0 or 0.0
+        stamp = self.rospy.Time.from_sec(t + t0)
         frame = self.config.field_frame
         if trajectory is not None:
-            to_stamp = self.rospy.Time.from_sec
+
+            def to_stamp(t_nav: float):
+                return self.rospy.Time.from_sec(t_nav + t0)
+
             self._plan.publish(
                 conv.path_from_trajectory(trajectory, frame_id=frame, to_stamp=to_stamp, dt=self.config.plan_dt)
             )
         self._markers.publish(conv.plan_markers(plan, frame_id=frame, stamp=stamp))
         if self._recorder is not None:
             self._recorder.plan(
-                now,
+                t,
                 status=str(getattr(plan, "status", "")),
                 compute_ms=float(getattr(plan, "compute_ms", 0.0) or 0.0),
                 trajectory=trajectory,
@@ -421,7 +438,7 @@ class NavigatorNode:
                 tree=getattr(plan, "tree", None),
             )
 
-    def _record_tick(self, now, pose, velocity, body, trajectory, kwargs) -> None:
+    def _record_tick(self, now, pose, velocity, body, trajectory, kwargs) -> None:  # now: Navigator time
         if trajectory is not None:
             ref = trajectory.state(now)
             ref_pose, ref_vel = np.array([ref[0], ref[1], pose[2]]), np.array([ref[2], ref[3], 0.0])

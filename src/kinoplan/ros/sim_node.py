@@ -69,6 +69,9 @@ class SimNodeConfig:
         Publish the scenario's goal (latched) so that no RViz click is needed.
     goal_heading : float
         Heading [rad] of that goal (the robot starts facing +x).
+    wait_for_cmd : bool
+        Hold the scenario at its start (publishing it) until the first ``cmd_vel``
+        arrives, so a node that is still starting up does not miss the episode's beginning.
     """
 
     field_frame: str = "field"
@@ -80,6 +83,7 @@ class SimNodeConfig:
     obstacle_velocities: bool = True
     send_goal: bool = True
     goal_heading: float = math.pi / 2
+    wait_for_cmd: bool = True
 
 
 class SimNode:
@@ -128,7 +132,8 @@ class SimNode:
             self._static_tf.sendTransform(identity)
         except ImportError:
             rospy.logwarn("kinoplan ros-sim: tf2_ros missing, no /tf (set ~odom_frame to the field frame)")
-        self.odom_paused = threading.Event()  # tests stop the odometry stream with it
+        self.reached_at: float | None = None  # first time at the goal and at rest [s]
+        self.contacts_at_arrival: int | None = None
 
     def _now(self) -> float:
         return CLOCK_OFFSET + float(self.sim.t) if self.config.sim_time else self.rospy.get_time()
@@ -154,40 +159,54 @@ class SimNode:
         )
         self._goal.publish(goal)
 
+    def _at_goal(self) -> bool:
+        speed = float(np.hypot(*np.asarray(self.sim.robot_velocity)[:2]))
+        # The episode's own criterion (OnlineConfig.goal_tolerance, goal_speed_tolerance).
+        return bool(self.sim.distance_to_goal <= 0.15 and speed <= 0.3)
+
     def status(self) -> dict:
+        """``t``, ``contacts``, ``min_clearance``, ``distance_to_goal``, ``reached_goal``
+        (now), ``reached_at`` and ``contacts_at_arrival`` (first arrival), ``commands``."""
         sim = self.sim
-        speed = float(np.hypot(*np.asarray(sim.robot_velocity)[:2]))
         return {
             "t": float(sim.t),
             "contacts": int(sim.contacts),
             "min_clearance": float(sim.min_clearance) if math.isfinite(sim.min_clearance) else None,
             "distance_to_goal": float(sim.distance_to_goal),
-            "reached_goal": bool(sim.distance_to_goal <= 0.15 and speed <= 0.3),
+            "reached_goal": self._at_goal(),
+            "reached_at": self.reached_at,
+            "contacts_at_arrival": self.contacts_at_arrival,
             "commands": self.commands,
         }
 
     def step(self) -> None:
         """Apply the newest command (zero when stale), step, publish."""
-        cfg, sim, rospy = self.config, self.sim, self.rospy
+        cfg, sim = self.config, self.sim
         with self._lock:
             fresh = time.monotonic() - self._cmd_at <= cfg.cmd_timeout
             cmd = self._cmd if fresh else np.zeros(3)
         sim.step(cmd)
+        if self.reached_at is None and self._at_goal():
+            self.reached_at, self.contacts_at_arrival = float(sim.t), int(sim.contacts)
+        self.publish()
+
+    def publish(self) -> None:
+        """Publish the current state: clock, odometry, tf, obstacles, status."""
+        cfg, sim, rospy = self.config, self.sim, self.rospy
         now = self._now()
         stamp = rospy.Time.from_sec(now)
         if self._clock is not None:
             self._clock.publish(self._Clock(clock=stamp))
         pose, vel = np.asarray(sim.robot_pose), np.asarray(sim.robot_velocity)
-        if not self.odom_paused.is_set():
-            self._odom.publish(
-                conv.odometry_from_state(pose, vel, stamp=stamp, frame_id=cfg.odom_frame, child_frame_id=cfg.base_frame)
-            )
-            if self._tf is not None:
-                tf = self._TransformStamped()
-                tf.header.stamp, tf.header.frame_id, tf.child_frame_id = stamp, cfg.odom_frame, cfg.base_frame
-                tf.transform.translation.x, tf.transform.translation.y = float(pose[0]), float(pose[1])
-                tf.transform.rotation.z, tf.transform.rotation.w = math.sin(0.5 * pose[2]), math.cos(0.5 * pose[2])
-                self._tf.sendTransform(tf)
+        self._odom.publish(
+            conv.odometry_from_state(pose, vel, stamp=stamp, frame_id=cfg.odom_frame, child_frame_id=cfg.base_frame)
+        )
+        if self._tf is not None:
+            tf = self._TransformStamped()
+            tf.header.stamp, tf.header.frame_id, tf.child_frame_id = stamp, cfg.odom_frame, cfg.base_frame
+            tf.transform.translation.x, tf.transform.translation.y = float(pose[0]), float(pose[1])
+            tf.transform.rotation.z, tf.transform.rotation.w = math.sin(0.5 * pose[2]), math.cos(0.5 * pose[2])
+            self._tf.sendTransform(tf)
         if sim.steps % max(1, cfg.obstacle_every) == 0:
             rows = np.column_stack([sim.obstacle_positions, sim.obstacle_velocities, sim.obstacle_radii])
             self._obstacles.publish(
@@ -198,19 +217,25 @@ class SimNode:
         if sim.steps % max(1, round(0.2 / sim.config.dt)) == 0:
             self._status.publish(self._String(data=json.dumps(self.status())))
 
-    def run(self, max_time: float | None = None) -> dict:
-        """Step at the simulator's rate on the wall clock until shutdown or ``max_time``
-        simulated seconds; return the final :meth:`status`."""
+    def run(self, max_time: float | None = None, *, stop_at_goal: bool = False) -> dict:
+        """Step at the simulator's rate on the wall clock until shutdown, ``max_time``
+        simulated seconds, or (``stop_at_goal``) half a second after arrival, as an
+        episode ends; return the final :meth:`status`."""
         dt = float(self.sim.config.dt)
         if self.config.send_goal:
             self.publish_goal()
+        while self.config.wait_for_cmd and self.commands == 0 and not self.rospy.is_shutdown():
+            self.publish()  # the start state, until the robot's driver answers
+            time.sleep(dt)
         t0, k = time.perf_counter(), 0
         while not self.rospy.is_shutdown() and (max_time is None or self.sim.t < max_time):
+            if stop_at_goal and self.reached_at is not None and self.sim.t >= self.reached_at + 0.5:
+                break
             due = t0 + k * dt
             delay = due - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)
-            elif delay < -2 * dt:  # stalled: resume the schedule rather than burst
+            elif delay < -0.25:  # stalled for long (suspended): resume the schedule, no burst
                 t0, k = time.perf_counter(), 0
             self.step()
             k += 1
@@ -243,6 +268,6 @@ def run(args, ros_argv: list[str] | None = None) -> int:
     sim_seed, _ = np.random.SeedSequence(args.seed).spawn(2)  # the stream `kinoplan simulate` uses
     sim = paper_scenario(np.random.default_rng(sim_seed), config=sim_cfg)
     node = SimNode(sim, config)
-    final = node.run(max_time=args.max_time)
+    final = node.run(max_time=args.max_time, stop_at_goal=args.stop_at_goal)
     print(json.dumps(final))
     return 0
