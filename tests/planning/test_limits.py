@@ -4,9 +4,9 @@ import math
 
 import numpy as np
 import pytest
+from conftest import check_solution, check_tree, random_state, random_world
 
 import kinoplan as kp
-from conftest import check_solution, check_tree, random_state, random_world
 from kinoplan.dynamics.limits import (
     edge_max_control,
     edge_max_control_scalar,
