@@ -13,19 +13,7 @@ import time
 import xmlrpc.client
 
 import pytest
-
-from kinoplan.ros import ros_available
-
-ROS_OK, ROS_WHY = ros_available()
-
-
-def require_ros() -> None:
-    """Skip (fail under CI) when ROS 1 is missing."""
-    if ROS_OK:
-        return
-    if os.environ.get("CI"):
-        pytest.fail(f"CI is set, so ROS 1 must be installed for this test: {ROS_WHY}")
-    pytest.skip(f"ROS 1 not installed: {ROS_WHY}")
+from rosproc import require_ros
 
 
 def _free_port() -> int:

@@ -3,11 +3,27 @@ node per process) and listen to their topics from the test's own node."""
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
 import threading
 import time
+
+import pytest
+
+from kinoplan.ros import ros_available
+
+ROS_OK, ROS_WHY = ros_available()
+
+
+def require_ros() -> None:
+    """Skip (fail under CI) when ROS 1 is missing."""
+    if ROS_OK:
+        return
+    if os.environ.get("CI"):
+        pytest.fail(f"CI is set, so ROS 1 must be installed for this test: {ROS_WHY}")
+    pytest.skip(f"ROS 1 not installed: {ROS_WHY}")
 
 
 class Proc:

@@ -8,11 +8,10 @@ from types import SimpleNamespace as NS
 
 import numpy as np
 import pytest
+from rosproc import require_ros
 
 from kinoplan.errors import InvalidInputError
 from kinoplan.ros import conversions as conv
-
-from .conftest import require_ros
 
 
 def _stamp(t: float) -> NS:

@@ -10,10 +10,9 @@ import time
 
 import numpy as np
 import pytest
+from rosproc import Listener, Proc
 
 import kinoplan
-
-from .rosproc import Listener, Proc
 
 pytestmark = [
     pytest.mark.usefixtures("rospy_node"),

@@ -15,10 +15,9 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from rosproc import require_ros
 
 from kinoplan.errors import InvalidInputError
-
-from .conftest import require_ros
 
 pytestmark = [
     pytest.mark.usefixtures("rospy_node"),

@@ -9,8 +9,7 @@ import time
 
 import numpy as np
 import pytest
-
-from .rosproc import Listener, Proc
+from rosproc import Listener, Proc
 
 pytestmark = [
     pytest.mark.usefixtures("rospy_node"),
