@@ -69,11 +69,14 @@ class Listener:
     def __init__(self, rospy, topic: str, msg_type):
         self.lock = threading.Lock()
         self.items: list[tuple[float, object]] = []
+        self.ros_times: list[float] = []  # receipt on the ROS clock, beside each item
+        self._rospy = rospy
         self.sub = rospy.Subscriber(topic, msg_type, self._on, tcp_nodelay=True)
 
     def _on(self, msg) -> None:
         with self.lock:
             self.items.append((time.perf_counter(), msg))
+            self.ros_times.append(self._rospy.get_time())
 
     def latest(self):
         with self.lock:

@@ -43,10 +43,6 @@ def experiment(ros_env, rospy_node, tmp_path_factory):
         "markers": Listener(rospy, f"{ns}/markers", MarkerArray),
         "sim": Listener(rospy, f"{ns}/sim_status", String),
     }
-    ages: list[float] = []
-    listeners["stamped"].sub.impl.add_callback(
-        lambda msg, _: ages.append((rospy.get_time() - msg.header.stamp.to_sec()) * 1e3), None
-    )
     node = Proc(["ros", "--seed", "0", "--record", str(record), f"__ns:={ns}"], ros_env)
     sim = Proc(["ros-sim", "--seed", str(SEED), "--stop-at-goal", "--max-time", "30", f"__ns:={ns}"], ros_env)
     try:
@@ -65,7 +61,13 @@ def experiment(ros_env, rospy_node, tmp_path_factory):
         "last_cmd": last_cmd,
         "node_rc": node_rc,
         "node_out": node.lines,
-        "ages": np.asarray(ages),
+        "ages": np.array(
+            [
+                (recv - m.header.stamp.to_sec()) * 1e3
+                for recv, (_, m) in zip(listeners["stamped"].ros_times, listeners["stamped"].snapshot())
+                if m.header.stamp.to_sec() > 0 and (m.twist.linear.x or m.twist.linear.y or m.twist.angular.z)
+            ]
+        ),
         "record": record,
         **{k: v.snapshot() for k, v in listeners.items()},
     }
@@ -127,3 +129,36 @@ def test_node_recording_opens(experiment):
     counts = summary.statistics.channel_message_counts
     by_topic = {summary.channels[cid].topic: n for cid, n in counts.items()}
     assert by_topic["/tracking"] > 300 and by_topic["/plan_cycles"] > 10
+
+
+def test_use_sim_time_the_simulator_is_the_clock(ros_env, rospy_node):
+    """``ros-sim --sim-time`` sets /use_sim_time and publishes /clock; the node then runs
+    on it: its commands are stamped in simulated time, not in wall time (~1.8e9 s)."""
+    if not hasattr(kinoplan, "Navigator"):
+        pytest.skip("kinoplan.Navigator is not in this build yet (the runtime issue)")
+    from geometry_msgs.msg import TwistStamped
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import String
+
+    rospy = rospy_node
+    ns = "/simtime"
+    clock = Listener(rospy, "/clock", Clock)
+    stamped = Listener(rospy, f"{ns}/cmd_vel_stamped", TwistStamped)
+    status = Listener(rospy, f"{ns}/status", String)
+    # ros-sim --sim-time sets /use_sim_time itself; set here first, both can start at once.
+    rospy.set_param("/use_sim_time", True)
+    sim = Proc(["ros-sim", "--sim-time", "--seed", str(SEED), "--max-time", "3", f"__ns:={ns}"], ros_env)
+    node = Proc(["ros", f"__ns:={ns}"], ros_env)
+    try:
+        clock.wait(timeout=20, proc=sim)
+        status.wait(lambda m: m.data == "DRIVING", timeout=30, proc=node)
+        msg = stamped.wait(lambda m: m.twist.linear.x != 0.0, timeout=5, proc=node)
+        sim_now = clock.latest().clock.to_sec()
+        assert 1.0 < msg.header.stamp.to_sec() <= sim_now < 1e6
+        sim.proc.wait(timeout=30)
+    finally:
+        sim.stop()
+        node.stop()
+        rospy.set_param("/use_sim_time", False)  # the master outlives this test
+        for listener in (clock, stamped, status):
+            listener.close()

@@ -316,6 +316,9 @@ class NavigatorNode:
                 self.nav.set_goal(goal)
             except InvalidInputError as exc:
                 self._publish_status(f"{NodeStatus.REJECTED_GOAL.name}: {exc}", force=True)
+            else:
+                if self._recorder is not None:
+                    self._viz.put(("goal", now - (self._t0 or now), goal))
         if odom_error is not None:
             name, _, detail = odom_error.partition(": ")
             return self._stop_robot(name, detail, now=now)
@@ -408,6 +411,11 @@ class NavigatorNode:
             try:
                 if item[0] == "plan":
                     self._publish_plan(*item[1:])
+                elif item[0] == "goal":
+                    from ..world.field import Field
+
+                    field = getattr(self.nav, "field", None) or Field.msl()
+                    self._recorder.field(field, goal=item[2], t=max(item[1], 0.0))
                 elif self._recorder is not None:
                     self._record_tick(*item[1:])
             except Exception as exc:  # visualisation never stops the robot

@@ -25,8 +25,10 @@ topic                type                                 meaning
 ===================  ==================================  ====================================
 
 The simulator steps at its own ``dt`` (60 Hz) paced by the wall clock. With
-``--sim-time`` it sets ``/use_sim_time`` and publishes ``/clock`` = ``1 s + t_sim``
-(ROS reads time 0 as "no clock yet"); otherwise messages carry wall-clock stamps.
+``--sim-time`` it sets ``/use_sim_time`` and publishes ``/clock``: 1 s (ROS reads time 0
+as "no clock yet"), plus the time spent waiting for the first command, plus ``t_sim``;
+otherwise messages carry wall-clock stamps. Start it before the other nodes, so that
+they read ``/use_sim_time`` as set.
 """
 
 from __future__ import annotations
@@ -104,6 +106,7 @@ class SimNode:
             return f"{ns.rstrip('/')}/{topic}" if ns else topic
 
         self._lock = threading.Lock()
+        self._clock_base = CLOCK_OFFSET  # grows while waiting for the driver: time runs on
         self._cmd = np.zeros(3)
         self._cmd_at = -math.inf
         self.commands = 0
@@ -136,7 +139,7 @@ class SimNode:
         self.contacts_at_arrival: int | None = None
 
     def _now(self) -> float:
-        return CLOCK_OFFSET + float(self.sim.t) if self.config.sim_time else self.rospy.get_time()
+        return self._clock_base + float(self.sim.t) if self.config.sim_time else self.rospy.get_time()
 
     def _on_cmd(self, msg) -> None:
         body = np.array([msg.linear.x, msg.linear.y, msg.angular.z], dtype=np.float64)
@@ -227,6 +230,9 @@ class SimNode:
         while self.config.wait_for_cmd and self.commands == 0 and not self.rospy.is_shutdown():
             self.publish()  # the start state, until the robot's driver answers
             time.sleep(dt)
+            # The clock runs while the scenario waits, else a sim-time driver that ticks
+            # on /clock would wait for it forever.
+            self._clock_base += dt
         t0, k = time.perf_counter(), 0
         while not self.rospy.is_shutdown() and (max_time is None or self.sim.t < max_time):
             if stop_at_goal and self.reached_at is not None and self.sim.t >= self.reached_at + 0.5:
