@@ -169,3 +169,16 @@ def test_live_server_on_loopback_streams_channels():
         assert payload["error_position"] == pytest.approx(0.5)
     finally:
         rec.close()
+
+
+def test_simulate_record_writes_an_mcap(tmp_path, capsys):
+    from kinoplan.cli import main
+
+    path = tmp_path / "run.mcap"
+    assert main(["simulate", "--seed", "2", "--obstacles", "3", "--record", str(path), "--out", str(tmp_path)]) == 0
+    assert "% of the episode's" in capsys.readouterr().out
+    with open(path, "rb") as fh:
+        summary = make_reader(fh).get_summary()
+    assert {c.topic for c in summary.channels.values()} == set(CHANNELS)
+    tree_channel = next(c.id for c in summary.channels.values() if c.topic == "/tree")
+    assert summary.statistics.channel_message_counts[tree_channel] > 0  # --record keeps the trees
