@@ -352,7 +352,10 @@ class NavigatorNode:
             self._last_plan = plan
             self._viz.put(("plan", now - self._t0, plan, self.nav.trajectory))
         if self._recorder is not None:
-            self._viz.put(("tick", now - self._t0, pose, velocity, np.asarray(cmd.body), self.nav.trajectory, kwargs))
+            obstacles_now = getattr(self.nav, "obstacles", None)  # read here: the Navigator is this thread's
+            self._viz.put(
+                ("tick", now - self._t0, pose, velocity, np.asarray(cmd.body), self.nav.trajectory, obstacles_now)
+            )
 
     # ------------------------------------------------------------------ threads
     def start(self) -> NavigatorNode:
@@ -446,15 +449,20 @@ class NavigatorNode:
                 tree=getattr(plan, "tree", None),
             )
 
-    def _record_tick(self, now, pose, velocity, body, trajectory, kwargs) -> None:  # now: Navigator time
+    def _record_tick(self, now, pose, velocity, body, trajectory, obstacles) -> None:  # now: Navigator time
         if trajectory is not None:
             ref = trajectory.state(now)
             ref_pose, ref_vel = np.array([ref[0], ref[1], pose[2]]), np.array([ref[2], ref[3], 0.0])
         else:
             ref_pose, ref_vel = pose, np.zeros(3)
-        obs = getattr(self.nav, "obstacles", None)
         self._recorder.tick(
-            now, pose=pose, velocity=velocity, ref_pose=ref_pose, ref_velocity=ref_vel, command=body, obstacles=obs
+            now,
+            pose=pose,
+            velocity=velocity,
+            ref_pose=ref_pose,
+            ref_velocity=ref_vel,
+            command=body,
+            obstacles=obstacles,
         )
 
     def close(self) -> None:
