@@ -12,8 +12,6 @@ import numpy as np
 import pytest
 from rosproc import Listener, Proc
 
-import kinoplan
-
 pytestmark = [
     pytest.mark.usefixtures("rospy_node"),
     pytest.mark.filterwarnings("ignore:notifyAll:DeprecationWarning"),
@@ -25,8 +23,6 @@ SEED = 1
 
 @pytest.fixture(scope="module")
 def experiment(ros_env, rospy_node, tmp_path_factory):
-    if not hasattr(kinoplan, "Navigator"):
-        pytest.skip("kinoplan.Navigator is not in this build yet (the runtime issue)")
     from geometry_msgs.msg import Twist, TwistStamped
     from nav_msgs.msg import Path
     from std_msgs.msg import String
@@ -134,8 +130,6 @@ def test_node_recording_opens(experiment):
 def test_use_sim_time_the_simulator_is_the_clock(ros_env, rospy_node):
     """``ros-sim --sim-time`` sets /use_sim_time and publishes /clock; the node then runs
     on it: its commands are stamped in simulated time, not in wall time (~1.8e9 s)."""
-    if not hasattr(kinoplan, "Navigator"):
-        pytest.skip("kinoplan.Navigator is not in this build yet (the runtime issue)")
     from geometry_msgs.msg import TwistStamped
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import String

@@ -414,8 +414,8 @@ class Recorder:
                 "t_snapshot": t,
                 "t_effect": t_effect,
                 "compute_ms": float(compute_ms),
-                "status": str(status),
-                "action": str(action),
+                "status": str(getattr(status, "value", status)),
+                "action": str(getattr(action, "value", action)),  # enum members by their value
             },
             log_time=self._ns(t),
         )

@@ -173,6 +173,7 @@ class NavigatorNode:
         self._sim_time = bool(rospy.get_param("/use_sim_time", False))
         self.lateness_ms: list[float] = []
         self.command_age_ms: list[float] = []
+        self.tick_ms: list[float] = []  # compute time of each control tick
         self.ticks = 0
         self.status = NodeStatus.WAITING_FOR_ODOM.name
         self._last_status_pub = -math.inf
@@ -395,7 +396,9 @@ class NavigatorNode:
 
     def _safe_tick(self) -> None:
         try:
+            start = time.perf_counter()
             self.tick()
+            self.tick_ms.append((time.perf_counter() - start) * 1e3)
             self.ticks += 1
         except Exception as exc:  # the robot must stop, the node must not die
             if self.rospy.is_shutdown():
@@ -491,7 +494,7 @@ class NavigatorNode:
         self.close()
 
     def stats(self) -> dict:
-        """Control-tick lateness and command age [ms]: median, p99, max; tick count."""
+        """Control-tick lateness, tick compute time and command age [ms] (median, p99, max); tick count."""
 
         def summary(values):
             a = np.asarray(values, dtype=np.float64)
@@ -502,6 +505,7 @@ class NavigatorNode:
         return {
             "ticks": self.ticks,
             "lateness_ms": summary(self.lateness_ms),
+            "tick_ms": summary(self.tick_ms),
             "command_age_ms": summary(self.command_age_ms),
         }
 
@@ -572,6 +576,7 @@ def run(args, sections: dict | None = None, ros_argv: list[str] | None = None) -
         config=online,
         clock="wall",
         rng=getattr(args, "seed", 0),
+        keep_tree=bool(rospy.get_param("~keep_tree", True)),  # for the tree markers
     )
     with nav, NavigatorNode(nav, config) as node:
         rospy.loginfo(f"kinoplan ros: {config.rate:g} Hz, field frame {config.field_frame!r}")
