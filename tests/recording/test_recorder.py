@@ -67,7 +67,7 @@ def test_message_counts(recorded, result):
         counts[topic] = counts.get(topic, 0) + 1
     ticks = len(result.t)
     assert ticks > 100
-    for topic in ("/tf", "/robot", "/reference", "/obstacles", "/tracking"):
+    for topic in ("/tf", "/robot", "/obstacles", "/tracking"):
         assert counts[topic] == ticks, topic
     assert counts["/field"] == 1
     assert counts["/plan_cycles"] == len(result.plans)
@@ -109,9 +109,9 @@ def test_scene_messages_are_protobuf_scene_updates(recorded):
     path, _ = recorded
     _, messages = _read(path)
     robot = next(data for topic, _, data in messages if topic == "/robot")
-    assert b"field" in robot and b"robot" in robot
+    assert b"field" in robot and b"robot" in robot and b"reference" in robot
     tree = next(data for topic, _, data in messages if topic == "/tree")
-    assert len(tree) > 1000  # dozens of edges, six samples each
+    assert len(tree) > 1000  # dozens of edges, three samples each
 
 
 def test_recorder_refuses_no_sink_and_bad_time(tmp_path):

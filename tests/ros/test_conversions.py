@@ -150,3 +150,15 @@ def test_builders_round_trip_with_real_messages():
     assert ids.tolist() == [7, 8]
     twist = conv.twist_from_body([0.5, -0.25, 1.0])
     assert (twist.linear.x, twist.linear.y, twist.angular.z) == (0.5, -0.25, 1.0)
+
+
+def test_importing_the_adapters_imports_neither_rospy_nor_foxglove():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, kinoplan, kinoplan.ros, kinoplan.ros.node, kinoplan.ros.sim_node, kinoplan.recording;"
+        "print(sorted(m for m in ('rospy', 'foxglove', 'mcap') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

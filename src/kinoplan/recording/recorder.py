@@ -11,8 +11,8 @@ topic                     schema                      what, when
 ``/field``                ``foxglove.SceneUpdate``    floor, play area, halfway line, centre
                                                       circle, goal; once
 ``/tf``                   ``foxglove.FrameTransform`` ``field`` → ``base_link``; every tick
-``/robot``                ``foxglove.SceneUpdate``    the robot disc and its heading; every tick
-``/reference``            ``foxglove.SceneUpdate``    the reference pose being tracked; every tick
+``/robot``                ``foxglove.SceneUpdate``    the robot disc and its heading, and the
+                                                      reference pose it tracks; every tick
 ``/obstacles``            ``foxglove.SceneUpdate``    the other robots and their velocities;
                                                       every tick
 ``/predictions``          ``foxglove.SceneUpdate``    each obstacle's constant-velocity
@@ -51,7 +51,6 @@ CHANNELS: dict[str, str] = {
     "/field": "foxglove.SceneUpdate",
     "/tf": "foxglove.FrameTransform",
     "/robot": "foxglove.SceneUpdate",
-    "/reference": "foxglove.SceneUpdate",
     "/obstacles": "foxglove.SceneUpdate",
     "/predictions": "foxglove.SceneUpdate",
     "/plan": "foxglove.SceneUpdate",
@@ -87,8 +86,9 @@ _GOAL = (0.1, 0.8, 0.2, 0.9)
 
 #: Height [m] of the discs drawn for robots (MSL robots are at most 0.8 m tall).
 _HEIGHT = 0.4
-#: Samples per tree edge; each edge is a cubic, 6 points draw it smoothly enough at field scale.
-_EDGE_SAMPLES = 6
+#: Samples per tree edge (each edge is a cubic): 3 points show its bend at field scale; the tree
+#: is most of a recording's cost (hundreds of edges per plan cycle), so no more.
+_EDGE_SAMPLES = 3
 
 
 def _foxglove():
@@ -343,23 +343,16 @@ class Recorder:
         )
         self.messages += 1
         heading = pose[:2] + self.robot_radius * np.array([math.cos(pose[2]), math.sin(pose[2])])
-        self._log_scene(
-            "/robot",
+        robot = self._entity(
             t,
-            [
-                self._entity(
-                    t,
-                    "robot",
-                    cylinders=[self._disc(pose[0], pose[1], self.robot_radius, _ROBOT)],
-                    lines=[self._line([pose[:2], heading], (0, 0, 0, 1), z=_HEIGHT + 0.01)],
-                )
-            ],
+            "robot",
+            cylinders=[self._disc(pose[0], pose[1], self.robot_radius, _ROBOT)],
+            lines=[self._line([pose[:2], heading], (0, 0, 0, 1), z=_HEIGHT + 0.01)],
         )
-        self._log_scene(
-            "/reference",
-            t,
-            [self._entity(t, "reference", cylinders=[self._disc(ref[0], ref[1], self.robot_radius, _REFERENCE, 0.05)])],
+        reference = self._entity(
+            t, "reference", cylinders=[self._disc(ref[0], ref[1], self.robot_radius, _REFERENCE, 0.05)]
         )
+        self._log_scene("/robot", t, [robot, reference])  # one message: a tick's cost is per message
         obs = np.zeros((0, 5)) if obstacles is None else np.asarray(obstacles, dtype=np.float64).reshape(-1, 5)
         discs = [self._disc(x, y, rho, _OBSTACLE) for x, y, _, _, rho in obs.tolist()]
         # Velocities as segments one second long: the constant-velocity model the planner uses.
