@@ -3,6 +3,7 @@ node per process) and listen to their topics from the test's own node."""
 
 from __future__ import annotations
 
+import functools
 import os
 import signal
 import subprocess
@@ -14,16 +15,22 @@ import pytest
 
 from kinoplan.ros import ros_available
 
-ROS_OK, ROS_WHY = ros_available()
+
+@functools.cache
+def _ros() -> tuple[bool, str]:
+    # Asked only when a ROS test runs: finding rospy appends Debian's dist-packages to
+    # sys.path, which the rest of the suite need not see.
+    return ros_available()
 
 
 def require_ros() -> None:
     """Skip (fail under CI) when ROS 1 is missing."""
-    if ROS_OK:
+    ok, why = _ros()
+    if ok:
         return
     if os.environ.get("CI"):
-        pytest.fail(f"CI is set, so ROS 1 must be installed for this test: {ROS_WHY}")
-    pytest.skip(f"ROS 1 not installed: {ROS_WHY}")
+        pytest.fail(f"CI is set, so ROS 1 must be installed for this test: {why}")
+    pytest.skip(f"ROS 1 not installed: {why}")
 
 
 class Proc:
