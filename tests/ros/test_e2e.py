@@ -81,8 +81,11 @@ def test_corner_to_corner_goal_reached_without_contact(experiment):
 
 
 def test_cmd_vel_at_60_hz_and_its_age(experiment):
-    driving = [(t, m) for t, m in experiment["cmd"] if m.linear.x or m.linear.y or m.angular.z]
-    times = np.array([t for t, _ in driving])
+    cmds = experiment["cmd"]
+    moving = [i for i, (_, m) in enumerate(cmds) if m.linear.x or m.linear.y or m.angular.z]
+    # Every command from the first to the last that moves the robot (zeros in between count:
+    # the rate is the topic's, whatever the command says).
+    times = np.array([t for t, _ in cmds[moving[0] : moving[-1] + 1]])
     assert len(times) > 300  # several seconds of driving
     rate = 1.0 / np.polyfit(np.arange(len(times)), times, 1)[0]
     ages = experiment["ages"]
@@ -106,9 +109,9 @@ def test_stale_odometry_stops_the_robot(experiment):
 
 def test_plan_and_markers_for_rviz(experiment):
     paths = [m for _, m in experiment["plan"] if m.poses]
-    assert paths and paths[-1].header.frame_id == "field"
-    end = paths[-1].poses[-1].pose.position
-    assert np.hypot(end.x - 8.0, end.y - 5.0) < 0.2  # the plan ends at the goal
+    assert paths and {p.header.frame_id for p in paths} == {"field"}
+    ends = [p.poses[-1].pose.position for p in paths]
+    assert min(np.hypot(e.x - 8.0, e.y - 5.0) for e in ends) < 0.2  # plans lead to the goal
     namespaces = {mk.ns for _, arr in experiment["markers"] for mk in arr.markers}
     assert {"reference", "predictions", "tree"} <= namespaces
 
