@@ -73,7 +73,8 @@ def test_message_counts(recorded, result):
     assert counts["/plan_cycles"] == len(result.plans)
     assert counts["/predictions"] == sum(p.obstacles is not None for p in result.plans)
     assert counts["/plan"] == sum(p.trajectory is not None for p in result.plans)
-    assert counts["/tree"] == sum(p.tree is not None for p in result.plans) > 0
+    # A tree that is only its root (the start already at the goal) has no edge to draw.
+    assert counts["/tree"] == sum(p.tree is not None and len(p.tree.parents) > 1 for p in result.plans) > 0
     assert summary.messages == len(messages) == sum(mcap_summary.statistics.channel_message_counts.values())
 
 
