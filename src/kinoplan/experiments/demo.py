@@ -19,7 +19,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from .episode import _Progress, episode, summary_line, write_outputs
+from .episode import _Progress, episode, record_outputs, summary_line, write_outputs
 
 __all__ = ["run"]
 
@@ -32,6 +32,7 @@ def run(
     max_time: float | None = None,
     clock: str = "sim",
     preset: str = "product",
+    recording: dict | None = None,
 ) -> dict:
     from .. import viz
 
@@ -57,9 +58,12 @@ def run(
         result = episode(seed=seed, planner="kinoplan", clock=clock, sections=sections, keep_tree=True, progress=bar)
     finally:
         bar.close()
-    print(f"episode simulated in {time.perf_counter() - tick:.1f} s wall time")
+    wall = time.perf_counter() - tick
+    print(f"episode simulated in {wall:.1f} s wall time")
     print(summary_line(result.metrics))
     files = [write_outputs(result, out)]
+    if recording:  # --record / --live (Foxglove)
+        files.extend(record_outputs(result, recording, wall))
     steps = [
         ("tracking.png", viz.plot_tracking),
         ("snapshots.png", viz.plot_snapshots),
