@@ -85,7 +85,10 @@ def test_reproduce_quick_writes_everything(tmp_path):
     ]:
         assert (root / rel).stat().st_size > 0, rel
     rows = json.loads((root / "compare" / "online.json").read_text())
-    assert {r["planner"] for r in rows} == {"kinoplan", "static-replan", "direct", "sampling", "kinoplan@10Hz"}
+    from kinoplan.experiments.bench_online import PLANNER_NAMES
+
+    assert {r["planner"] for r in rows} == set(PLANNER_NAMES)
+    assert {"kinoplan", "paper", "orca"} <= set(PLANNER_NAMES)
     for r in rows:
         assert set(r) >= {
             "planner",

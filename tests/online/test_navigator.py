@@ -193,7 +193,7 @@ def test_cruise_seeds_are_the_corners_of_the_trapezoid():
     seeds = cruise_seeds(np.array([0.0, 0.0, 0.0, 0.0]), np.array([10.0, 0.0, 0.0, 0.0]), 2.0, 1.0)
     np.testing.assert_allclose(seeds, [[2.0, 0.0, 2.0, 0.0], [8.0, 0.0, 2.0, 0.0]])
     tri = cruise_seeds(np.array([0.0, 0.0, 0.0, 0.0]), np.array([2.0, 0.0, 0.0, 0.0]), 2.0, 1.0)
-    np.testing.assert_allclose(tri, [[1.0, 0.0, 1.0, 0.0]])  # peak speed sqrt(a d) = 1 at mid-way
+    np.testing.assert_allclose(tri, [[1.0, 0.0, np.sqrt(2.0), 0.0]])  # peak speed sqrt(a d) at mid-way
 
 
 class NeverSolves:

@@ -91,7 +91,7 @@ def pursuer_worlds(
     for m in range(len(candidates)):
         obstacles = list(world.obstacles)
         for k in idx:
-            obstacles[k] = TrajectoryObstacle(Trajectory.from_states(paths[k][m], times), float(rows[k, 4]))
+            obstacles[k] = TrajectoryObstacle._trusted(Trajectory.from_states(paths[k][m], times), rows[k, 4])
         out.append(world.with_obstacles(obstacles))
     return out
 
@@ -139,14 +139,14 @@ def observed_world(
     obstacles = []
     for k, row in enumerate(rows):
         if pursuers is not None and target is not None and pursuers[k]:
-            path = pursuit_path(row, target, t0, horizon)
-            obstacles.append(TrajectoryObstacle(path, float(row[4])))
+            path = pursuit_path(row, target, t0, horizon, step=0.2)
+            obstacles.append(TrajectoryObstacle._trusted(path, row[4]))
         elif accelerations is not None and float(np.hypot(*accelerations[k])) > min_accel:
             cap = max(float(np.hypot(row[2], row[3])), 0.0 if top_speeds is None else float(top_speeds[k]))
             path = turning_path(row, accelerations[k], cap)
-            obstacles.append(TrajectoryObstacle(path, float(row[4])))
+            obstacles.append(TrajectoryObstacle._trusted(path, row[4]))
         else:
-            obstacles.append(MovingCircle((row[0], row[1]), (row[2], row[3]), float(row[4])))
+            obstacles.append(MovingCircle._trusted(row[0:2], row[2:4], row[4]))
     return World(obstacles=obstacles, field=field, robot_radius=robot_radius)
 
 
@@ -156,14 +156,13 @@ def inflate(world: World, margin: float, growth: float, growth_limit: float) -> 
     uncertainty)."""
     if margin == 0.0 and growth == 0.0:
         return world
-    return world.with_obstacles(
-        [
-            replace(
-                ob,
-                radius=ob.radius + margin,
-                radius_growth=ob.radius_growth + growth,
-                growth_limit=min(ob.growth_limit, growth_limit),
-            )
-            for ob in world.obstacles
-        ]
-    )
+    grown = []
+    for ob in world.obstacles:
+        radius, rate, cap = ob.radius + margin, ob.radius_growth + growth, min(ob.growth_limit, growth_limit)
+        if isinstance(ob, MovingCircle):
+            grown.append(MovingCircle._trusted(ob.position, ob.velocity, radius, rate, cap))
+        elif isinstance(ob, TrajectoryObstacle):
+            grown.append(TrajectoryObstacle._trusted(ob.trajectory, radius, rate, cap))
+        else:
+            grown.append(replace(ob, radius=radius, radius_growth=rate, growth_limit=cap))
+    return world.with_obstacles(grown)

@@ -171,6 +171,19 @@ class MovingCircle:
         object.__setattr__(self, "radius_growth", nonnegative_float(self.radius_growth, "radius_growth"))
         object.__setattr__(self, "growth_limit", nonnegative_float(self.growth_limit, "growth_limit", allow_inf=True))
 
+    @classmethod
+    def _trusted(cls, position, velocity, radius, radius_growth=0.0, growth_limit=math.inf) -> MovingCircle:
+        """Build from plain floats without the checks (the runtime makes one per robot
+        per tick from values it has checked; the validation costs more than the object)."""
+        self = object.__new__(cls)
+        set_ = object.__setattr__
+        set_(self, "position", (float(position[0]), float(position[1])))
+        set_(self, "velocity", (float(velocity[0]), float(velocity[1])))
+        set_(self, "radius", float(radius))
+        set_(self, "radius_growth", float(radius_growth))
+        set_(self, "growth_limit", float(growth_limit))
+        return self
+
     def position_at(self, t=0.0) -> np.ndarray:
         """Centre at absolute times ``t`` (...,) -> (..., 2): ``D'(0) + v t``."""
         t = np.asarray(t, dtype=np.float64)[..., None]
@@ -227,6 +240,17 @@ class TrajectoryObstacle:
         object.__setattr__(self, "radius_growth", nonnegative_float(self.radius_growth, "radius_growth"))
         object.__setattr__(self, "growth_limit", nonnegative_float(self.growth_limit, "growth_limit", allow_inf=True))
 
+    @classmethod
+    def _trusted(cls, trajectory, radius, radius_growth=0.0, growth_limit=math.inf) -> TrajectoryObstacle:
+        """Build without the checks (see :meth:`MovingCircle._trusted`)."""
+        self = object.__new__(cls)
+        set_ = object.__setattr__
+        set_(self, "trajectory", trajectory)
+        set_(self, "radius", float(radius))
+        set_(self, "radius_growth", float(radius_growth))
+        set_(self, "growth_limit", float(growth_limit))
+        return self
+
     def position_at(self, t=0.0) -> np.ndarray:
         """Centre at absolute times ``t`` (...,) -> (..., 2), held outside the trajectory."""
         return self.trajectory.state(t)[..., :2]
@@ -238,13 +262,22 @@ class TrajectoryObstacle:
     def motion_pieces(self) -> MotionPieces:
         traj = self.trajectory
         knots, coeffs = traj.knots, traj.coeffs
-        start, end = traj.start[:2], traj.end[:2]
-        hold_start = [[start[0], 0.0, 0.0, 0.0], [start[1], 0.0, 0.0, 0.0]]
-        hold_end = [[end[0], 0.0, 0.0, 0.0], [end[1], 0.0, 0.0, 0.0]]
-        rows = [(-math.inf, traj.t0, traj.t0, hold_start, self.radius, 0.0)]
-        for k in range(traj.n_edges):
-            rows.append((knots[k], knots[k + 1], knots[k], coeffs[k], self.radius, 0.0))
-        rows.append((traj.t_end, math.inf, traj.t_end, hold_end, self.radius, 0.0))
+        h = knots[-1] - knots[-2]
+        last = coeffs[-1]
+        start = coeffs[0, :, 0]
+        end = last[:, 0] + h * (last[:, 1] + h * (last[:, 2] + h * last[:, 3]))  # the end, exactly
+        hold_start = np.zeros((1, 2, 4))
+        hold_start[0, :, 0] = start
+        hold_end = np.zeros((1, 2, 4))
+        hold_end[0, :, 0] = end
+        lo = np.concatenate([[-math.inf], knots[:-1], [knots[-1]]])
+        hi = np.concatenate([[knots[0]], knots[1:], [math.inf]])
+        origin = np.concatenate([[knots[0]], knots[:-1], [knots[-1]]])
+        all_coeffs = np.concatenate([hold_start, coeffs, hold_end])
+        p = lo.size
+        if self.radius_growth == 0.0 or self.growth_limit == 0.0:
+            return MotionPieces(lo, hi, origin, all_coeffs, np.full(p, self.radius), np.zeros(p))
+        rows = [(lo[j], hi[j], origin[j], all_coeffs[j], self.radius, 0.0) for j in range(p)]
         return _pieces(_with_growth(rows, self.radius_growth, self.growth_limit))
 
     def __eq__(self, other) -> bool:
