@@ -8,6 +8,7 @@ recorded. Randomness comes only from the ``rng`` passed in.
 
 from .config import Behaviour, ObstacleSpec, SimConfig
 from .contacts import swept_clearance
+from .protocol import SimConfigLike, SimulatorLike
 from .robot import OmniRobot
 from .scenarios import PAPER_GOAL, PAPER_START_POSE, paper_config, paper_scenario
 from .simulator import ContactEvent, SimHistory, SimSnapshot, Simulator, place_obstacles
@@ -20,9 +21,11 @@ __all__ = [
     "ObstacleSpec",
     "OmniRobot",
     "SimConfig",
+    "SimConfigLike",
     "SimHistory",
     "SimSnapshot",
     "Simulator",
+    "SimulatorLike",
     "paper_config",
     "paper_scenario",
     "place_obstacles",

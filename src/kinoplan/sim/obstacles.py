@@ -94,6 +94,21 @@ class ObstacleCrowd:
         self.target[mask] = rng.uniform(-half, half, size=(k, 2))
         self.target_age[mask] = 0.0
 
+    def advance_targets(self, dt: float, rng: np.random.Generator) -> None:
+        """Age the targets by ``dt`` [s]; wanderers that arrived (or timed out) draw new
+        ones, crossers that arrived turn back. Step 1 of a tick; a physics simulator that
+        moves the bodies itself calls it with the positions it measured."""
+        self.target_age += dt
+        dist = np.linalg.norm(self.target - self.position, axis=1)
+        arrived = dist < _ARRIVED
+        self._new_wander_targets(
+            (self.code == _WANDER) & (arrived | (self.target_age > self._config.wander_timeout)), rng
+        )
+        flip = (self.code == _CROSS) & arrived
+        if flip.any():
+            self.side[flip] = 1 - self.side[flip]
+            self.target[flip] = self.ends[flip, self.side[flip]]
+
     def desired_velocity(self, robot_position: np.ndarray) -> np.ndarray:
         """Velocity each obstacle steers toward, (n, 2) [m/s]."""
         cfg = self._config
@@ -118,15 +133,7 @@ class ObstacleCrowd:
         if self.n == 0:
             return
         # Targets first, so this tick already steers for the new one.
-        self.target_age += dt
-        dist = np.linalg.norm(self.target - self.position, axis=1)
-        arrived = dist < _ARRIVED
-        self._new_wander_targets((self.code == _WANDER) & (arrived | (self.target_age > cfg.wander_timeout)), rng)
-        flip = (self.code == _CROSS) & arrived
-        if flip.any():
-            self.side[flip] = 1 - self.side[flip]
-            self.target[flip] = self.ends[flip, self.side[flip]]
-
+        self.advance_targets(dt, rng)
         change = self.desired_velocity(robot_position) - self.velocity
         norm = np.hypot(change[:, 0], change[:, 1])
         limit = cfg.obstacle_max_accel * dt
