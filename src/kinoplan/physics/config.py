@@ -41,10 +41,12 @@ class PhysicsConfig:
     max_wheel_speed : float, default 80.0
         Wheel speed limit [rad/s] (4 m/s at the rim). A command that would need more on
         any wheel is scaled down as a whole, so its direction is kept.
-    max_wheel_torque : float, default 3.0
-        Torque limit of each wheel's motor after the gearbox [N m]: 60 N at the rim,
-        which gives the base 4.0 m/s² along x and 3.5 m/s² along y (the kinematic
-        simulator's ``max_accel``).
+    max_wheel_torque : float, default 3.5
+        Torque limit of each wheel's motor after the gearbox [N m]: 70 N at the rim.
+        With the drive's ramp (wheels kept in proportion, see
+        :class:`~kinoplan.physics.MujocoSimulator`) three wheels give the base
+        ``1.5 · 70 N / 30 kg = 3.5 m/s²`` along x (the kinematic simulator's
+        ``max_accel``) and ``√3 · 70 N / 30 kg = 4.0 m/s²`` along y.
     wheel_gain : float, optional
         Proportional gain of each wheel's speed loop, as rim force per rim-speed error
         [N s/m]. By default it is chosen so that the base's translational velocity
@@ -78,7 +80,7 @@ class PhysicsConfig:
     robot_mass: float = 30.0
     robot_inertia: float = 0.94
     max_wheel_speed: float = 80.0
-    max_wheel_torque: float = 3.0
+    max_wheel_torque: float = 3.5
     wheel_gain: float | None = None
     wheel_friction: float = 0.8
     rolling_damping: float = 2.0
@@ -125,4 +127,5 @@ class PhysicsConfig:
 
     def max_rim_force(self, gravity: float = 9.81) -> float:
         """A wheel's rim force limit [N]: its motor's torque or its traction on the carpet."""
-        return min(self.max_wheel_torque / self.wheel_radius, self.wheel_friction * self.robot_mass * gravity / self.n_wheels)
+        traction = self.wheel_friction * self.robot_mass * gravity / self.n_wheels
+        return min(self.max_wheel_torque / self.wheel_radius, traction)

@@ -106,11 +106,13 @@ def build_mjcf(
     for i, delta in enumerate(physics.wheel_angles()):
         px, py = physics.wheel_base * math.cos(delta), physics.wheel_base * math.sin(delta)
         heading = math.degrees(delta) + 90.0  # the site's x axis is the drive direction
-        sites.append(f'<site name="wheel{i}" pos="{_f(px, py, -z + physics.wheel_radius)}" euler="0 0 {heading:.6g}"/>')
+        sites.append(
+            f'<site name="wheel{i}" pos="{_f(px, py, -z + physics.wheel_radius)}" euler="0 0 {heading:.6g}" group="4"/>'
+        )
         wheels.append(
             f'<geom type="cylinder" size="{_f(physics.wheel_radius, 0.015)}" '
             f'pos="{_f(px * 1.12, py * 1.12, -z + physics.wheel_radius)}" '
-            f'euler="{_f(0.0, 90.0, math.degrees(delta))}" material="wheel" contype="0" conaffinity="0"/>'
+            f'zaxis="{_f(math.cos(delta), math.sin(delta), 0.0)}" material="wheel" contype="0" conaffinity="0"/>'
         )
         actuators.append(
             f'<velocity name="wheel{i}" site="wheel{i}" gear="1 0 0 0 0 0" kv="{speed_gain:.6g}" '

@@ -8,8 +8,10 @@ differs is underneath:
   four omni wheels. A body command ``[u, v, r]`` is clipped to the base's top speed and
   turn rate (``SimConfig.max_speed`` / ``max_rate``, as the kinematic base does), turned
   into rim-speed set-points by inverse kinematics (:mod:`kinoplan.physics.wheels`),
-  scaled as a whole to the wheel speed limit, and held for the tick; each wheel's speed
-  loop pushes with at most its torque (or traction) limit. Lag and acceleration limits
+  scaled as a whole to the wheel speed limit, and approached through a ramp that keeps
+  every wheel within its torque (or traction) limit while keeping the wheels'
+  proportions (so a hard start does not turn the robot); each wheel's speed loop
+  (MuJoCo ``velocity`` actuator, hard-limited to that force) tracks it. Lag and acceleration limits
   are not imposed: they come out of the mass, the loop gain and the torque limits.
 * **Obstacle robots** move by the same behaviours as in the kinematic simulator (the
   same :class:`~kinoplan.sim.obstacles.ObstacleCrowd` picks their targets and desired
@@ -56,9 +58,7 @@ def require_mujoco():
     try:
         import mujoco
     except ImportError as exc:  # pragma: no cover - depends on the install
-        raise ImportError(
-            "kinoplan.physics needs MuJoCo: pip install 'kinoplan[mujoco]' (the mujoco package)"
-        ) from exc
+        raise ImportError("kinoplan.physics needs MuJoCo: pip install 'kinoplan[mujoco]' (the mujoco package)") from exc
     return mujoco
 
 
@@ -169,13 +169,14 @@ class MujocoSimulator:
         self._kinematics = OmniKinematics(physics)
         self._n_wheels = physics.n_wheels
         self._rim_force = physics.max_rim_force()
+        self._speed_gain = physics.speed_gain(config.lag)
         xml = build_mjcf(
             config,
             physics,
             self._crowd.radius.tolist(),
             goal=(float(goal[0]), float(goal[1])),
             timestep=timestep,
-            speed_gain=physics.speed_gain(config.lag),
+            speed_gain=self._speed_gain,
         )
         self._xml = xml
         model = mujoco.MjModel.from_xml_string(xml)
@@ -207,7 +208,7 @@ class MujocoSimulator:
         self._impulse = np.zeros(n)  # normal impulse of the robot-obstacle contacts [N s]
         self._wall_impulse = 0.0
         self._peak_force = 0.0
-        self._torque_saturated_ticks = 0
+        self._torque_limited_ticks = 0
         self._speed_scaled_ticks = 0
         self._renderers: dict = {}
 
@@ -258,9 +259,8 @@ class MujocoSimulator:
             u, v = u * cfg.max_speed / speed, v * cfg.max_speed / speed
         r = min(max(r, -cfg.max_rate), cfg.max_rate)
         rim, scale = self._kinematics.wheel_commands((u, v, r))
-        nw = self._n_wheels
-        data.ctrl[:nw] = rim
         self._speed_scaled_ticks += scale < 1.0
+        nw = self._n_wheels
 
         if self._n:
             # Behaviours on the measured bodies; steering force toward the desired velocity,
@@ -279,14 +279,19 @@ class MujocoSimulator:
             data.qfrc_applied[0:2] = ph.robot_mass * self._rng.normal(0.0, cfg.velocity_noise, 2) / dt
             data.qfrc_applied[2] = ph.robot_inertia * self._rng.normal(0.0, cfg.rate_noise) / dt
 
-        if self._robot_contact_possible(robot_before, obstacles_before, obstacle_velocity):
-            for _ in range(self._substeps):
-                mujoco.mj_step(model, data)
-                if data.ncon:
-                    self._read_contacts()
-        else:  # nothing can touch the robot within the tick: one call for all steps
-            mujoco.mj_step(model, data, self._substeps)
-        self._torque_saturated_ticks += float(np.max(np.abs(data.actuator_force[:nw]))) >= self._rim_force * (1 - 1e-9)
+        contact_possible = self._robot_contact_possible(robot_before, obstacles_before, obstacle_velocity)
+        left, limited = self._substeps, False
+        while left:
+            ramped = self._drive_wheels(rim)
+            limited = limited or ramped
+            if not (ramped or contact_possible):  # nothing left to watch: one call for the rest
+                mujoco.mj_step(model, data, left)
+                break
+            mujoco.mj_step(model, data)
+            left -= 1
+            if data.ncon:
+                self._read_contacts()
+        self._torque_limited_ticks += limited
 
         self._step += 1
         self._t = self._step * dt
@@ -307,6 +312,26 @@ class MujocoSimulator:
         self._log["cmd"].append(cmd.copy())
         self._record(pose, velocity, gap)
         self._history = None
+
+    def _drive_wheels(self, rim: np.ndarray) -> bool:
+        """Set the wheels' speed-loop set-points toward the rim speeds ``rim``; whether
+        the ramp had to hold them back.
+
+        The drive's set-point ramp (run at every physics step, as a motor controller
+        runs far faster than the control loop): when some wheel would need more than its
+        force limit to head for its set-point, every wheel's step is cut by the same
+        factor, so the base accelerates in the commanded direction without turning.
+        """
+        nw = self._n_wheels
+        data = self._data
+        speed = data.actuator_velocity[:nw]
+        error = rim - speed
+        peak = float(np.max(np.abs(error))) * self._speed_gain
+        if peak <= self._rim_force:
+            data.ctrl[:nw] = rim
+            return False
+        data.ctrl[:nw] = speed + (self._rim_force / peak) * error
+        return True
 
     def _robot_contact_possible(self, pose: np.ndarray, obstacles: np.ndarray, velocity: np.ndarray) -> bool:
         """Whether anything might touch the robot within the coming tick (conservative).
@@ -493,8 +518,8 @@ class MujocoSimulator:
         ``contact_impulse_ns``: total normal impulse between the robot and the obstacles
         [N s]; ``max_contact_force_n``: the largest normal force of one such contact in
         a physics step [N]; ``wall_impulse_ns``: the same impulse against the boards;
-        ``wheel_torque_saturated``: fraction of ticks at whose end some wheel pushed at
-        its torque (or traction) limit; ``wheel_speed_limited``: fraction of commands scaled down to
+        ``wheel_torque_limited``: fraction of ticks in which the set-point ramp held
+        some wheel to its torque (or traction) limit; ``wheel_speed_limited``: fraction of commands scaled down to
         the wheel speed limit; ``physics_timestep_ms``.
         """
         ticks = max(self._step, 1)
@@ -503,7 +528,7 @@ class MujocoSimulator:
             "contact_impulse_ns": float(self._impulse.sum()),
             "max_contact_force_n": float(self._peak_force),
             "wall_impulse_ns": float(self._wall_impulse),
-            "wheel_torque_saturated": self._torque_saturated_ticks / ticks,
+            "wheel_torque_limited": self._torque_limited_ticks / ticks,
             "wheel_speed_limited": self._speed_scaled_ticks / ticks,
             "physics_timestep_ms": self._timestep * 1e3,
         }
