@@ -42,6 +42,8 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument("--out", type=Path, default=Path("out/demo"))
     d.add_argument("--seed", type=int, default=1)
     d.add_argument("--no-animation", action="store_true", help="skip the GIF (faster)")
+    d.add_argument("--sim", choices=["kinematic", "mujoco"], default="kinematic", help="simulator (mujoco: physics)")
+    d.add_argument("--frames", action="store_true", help="with --sim mujoco: rendered frames every 1.4 s (needs GL)")
 
     s = sub.add_parser("simulate", help="one episode; DIR/metrics.json")
     s.add_argument("--seed", type=int, default=0)
@@ -49,6 +51,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--obstacle-speed", type=_nonnegative_float, default=1.5)
     s.add_argument("--tree-size", type=_positive_int, default=75)
     s.add_argument("--clock", choices=["sim", "wall"], default="sim")
+    s.add_argument("--sim", choices=["kinematic", "mujoco"], default="kinematic", help="simulator (mujoco: physics)")
     s.add_argument("--planner", default="kinoplan", help="kinoplan, static-replan, direct or sampling")
     s.add_argument("--config", type=Path, default=None, help="TOML file with [planner], [tracker], [sim], [online]")
     s.add_argument("--out", type=Path, default=Path("out/simulate"))
@@ -67,6 +70,7 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--quick", action="store_true")
     b.add_argument("--episodes", type=_positive_int, default=20)
     b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--sim", choices=["kinematic", "mujoco"], default="kinematic", help="simulator for bench online")
     return p
 
 
@@ -77,13 +81,18 @@ def main(argv: list[str] | None = None) -> int:
         import os
 
         os.environ.setdefault("KINOPLAN_JIT", "1")
+    if args.command == "demo" and args.frames:
+        # Headless rendering: EGL (Mesa's software renderer will do), chosen before mujoco loads.
+        import os
+
+        os.environ.setdefault("MUJOCO_GL", "egl")
     from .errors import InvalidInputError
 
     try:
         if args.command == "demo":
             from .experiments.demo import run as run_demo
 
-            run_demo(args.out, seed=args.seed, animation=not args.no_animation)
+            run_demo(args.out, seed=args.seed, animation=not args.no_animation, sim=args.sim, frames=args.frames)
         elif args.command == "simulate":
             from .experiments.episode import run_cli
 
@@ -101,8 +110,13 @@ def main(argv: list[str] | None = None) -> int:
         elif args.command == "bench":
             from .experiments.bench import run as run_bench
 
-            run_bench(args.suite, args.out, quick=args.quick, episodes=args.episodes, seed=args.seed)
+            run_bench(args.suite, args.out, quick=args.quick, episodes=args.episodes, seed=args.seed, sim=args.sim)
     except InvalidInputError as exc:
+        print(f"kinoplan {args.command}: {exc}", file=sys.stderr)
+        return 2
+    except ImportError as exc:
+        if "pip install 'kinoplan[" not in str(exc):  # only the optional extras' own message
+            raise
         print(f"kinoplan {args.command}: {exc}", file=sys.stderr)
         return 2
     return 0

@@ -39,7 +39,9 @@ def bench_steering(out: Path, *, pairs: int = 100_000, repeats: int = 7) -> dict
     return res
 
 
-def run(suite: str, out_dir: str | Path, *, quick: bool = False, episodes: int = 20, seed: int = 0) -> dict:
+def run(
+    suite: str, out_dir: str | Path, *, quick: bool = False, episodes: int = 20, seed: int = 0, sim: str = "kinematic"
+) -> dict:
     out = Path(out_dir)
     results = {}
     if suite in ("all", "steering"):
@@ -59,5 +61,5 @@ def run(suite: str, out_dir: str | Path, *, quick: bool = False, episodes: int =
     if suite in ("all", "online"):
         from . import bench_online
 
-        results["online"] = bench_online.run(out, episodes=min(episodes, 4) if quick else episodes, seed=seed)
+        results["online"] = bench_online.run(out, episodes=min(episodes, 4) if quick else episodes, seed=seed, sim=sim)
     return results

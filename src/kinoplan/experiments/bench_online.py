@@ -43,12 +43,12 @@ def _warm() -> None:
     )
 
 
-def _one(planner: str, seed: int) -> dict:
+def _one(planner: str, seed: int, sim: str = "kinematic") -> dict:
     from ..online.config import OnlineConfig
     from .episode import episode
 
     name, overrides = VARIANTS.get(planner, (planner, {}))
-    m = episode(seed=seed, planner=name, sections={"online": OnlineConfig(**overrides)}).metrics
+    m = episode(seed=seed, planner=name, sections={"online": OnlineConfig(**overrides)}, simulator=sim).metrics
     return {**m, "planner": planner, "seed": seed}  # the label, not the back end's own name
 
 
@@ -134,8 +134,10 @@ def run(
     workers: int | None = None,
     progress: bool = True,
     plots: bool = True,
+    sim: str = "kinematic",
 ) -> list[dict]:
-    """Run ``episodes`` seeded episodes per planner; write and return the summary rows."""
+    """Run ``episodes`` seeded episodes per planner in simulator ``sim`` (``"kinematic"``
+    or ``"mujoco"``); write and return the summary rows."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     jobs = [(p, seed + i) for i in range(episodes) for p in planners]
@@ -145,12 +147,12 @@ def run(
         try:
             from tqdm import tqdm
 
-            bar = tqdm(total=len(jobs), desc="bench online", unit="episode", file=sys.stderr)
+            bar = tqdm(total=len(jobs), desc=f"bench online ({sim})", unit="episode", file=sys.stderr)
         except ImportError:  # pragma: no cover
             bar = None
     results: list[dict] = []
     with ProcessPoolExecutor(max_workers=workers, initializer=_warm) as pool:
-        futures = [pool.submit(_one, p, s) for p, s in jobs]
+        futures = [pool.submit(_one, p, s, sim) for p, s in jobs]
         for fut in as_completed(futures):
             results.append(fut.result())
             if bar is not None:

@@ -9,7 +9,9 @@ on the deterministic simulated clock. Writes into DIR:
   Realized Trajectory");
 * ``snapshots.png`` — the field every 1.4 s (paper Fig. "Snapshots ... on Gazebo");
 * ``timespace.png`` — the tree and the plan in time-space (paper Fig. "... on RViz");
-* ``episode.gif`` — an animation of the whole episode.
+* ``episode.gif`` — an animation of the whole episode;
+* with ``sim="mujoco"`` and ``frames=True``, ``frame_<t>s.png`` — MuJoCo's rendered view
+  every 1.4 s (needs an OpenGL context: ``MUJOCO_GL=egl`` headless).
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ def run(
     animation: bool = True,
     max_time: float | None = None,
     clock: str = "sim",
+    sim: str = "kinematic",
+    frames: bool = False,
 ) -> dict:
     from .. import viz
 
@@ -41,11 +45,17 @@ def run(
         from ..online.config import OnlineConfig
 
         sections["online"] = replace(OnlineConfig(), max_time=max_time)
-    print(f"kinoplan demo: corner-to-corner crossing among 8 moving robots (seed {seed}, {clock} clock)")
+    if frames and sim != "mujoco":
+        from ..errors import InvalidInputError
+
+        raise InvalidInputError(f"frames: rendered frames need sim='mujoco', got sim={sim!r}")
+    print(f"kinoplan demo: corner-to-corner crossing among 8 moving robots (seed {seed}, {clock} clock, {sim})")
     bar = _Progress(40.0 if max_time is None else max_time, "episode")
     tick = time.perf_counter()
     try:
-        result = episode(seed=seed, planner="kinoplan", clock=clock, sections=sections, keep_tree=True, progress=bar)
+        result = episode(
+            seed=seed, planner="kinoplan", clock=clock, sections=sections, keep_tree=True, progress=bar, simulator=sim
+        )
     finally:
         bar.close()
     print(f"episode simulated in {time.perf_counter() - tick:.1f} s wall time")
@@ -63,5 +73,11 @@ def run(
         fn(result, out / name)
         files.append(out / name)
         print(f"  {name:<14} {time.perf_counter() - tick:5.1f} s")
+    if frames:
+        tick = time.perf_counter()
+        from .simulators import rendered_frames
+
+        files += rendered_frames(result, out)
+        print(f"  frame_*.png    {time.perf_counter() - tick:5.1f} s")
     print(f"outputs -> {out}")
     return {"metrics": result.metrics, "files": [str(f) for f in files]}

@@ -23,9 +23,10 @@ from ..online.config import OnlineConfig
 from ..online.loop import EpisodeResult, run_episode
 from ..online.planners import make_planner
 from ..planning.config import PlannerConfig
-from ..sim import PAPER_GOAL, paper_config, paper_scenario
+from ..sim import PAPER_GOAL, paper_config
 from ..sim.config import SimConfig
 from ..tracking.pi_tracker import TrackerConfig
+from .simulators import make_simulator, simulator_metrics
 
 __all__ = ["episode", "load_config", "run_cli", "write_outputs"]
 
@@ -70,11 +71,14 @@ def episode(
     keep_tree: bool = False,
     goal_heading: float = math.pi / 2,
     progress=None,
+    simulator: str = "kinematic",
 ) -> EpisodeResult:
     """Run the paper's scenario once and return the :class:`EpisodeResult`.
 
     The robot starts facing +x and should arrive facing +y (``goal_heading``), so the
-    heading profile, synchronised with the translation, is exercised too.
+    heading profile, synchronised with the translation, is exercised too. ``simulator``
+    is ``"kinematic"`` or ``"mujoco"`` (:func:`~kinoplan.experiments.simulators.make_simulator`);
+    the metrics then also say which, with the simulator's own extra metrics.
     """
     sections = dict(sections or {})
     planner_cfg = sections.get("planner", PlannerConfig())
@@ -89,11 +93,13 @@ def episode(
     # Independent streams: the obstacles' placement and motion depend on the seed alone,
     # so every planner meets the same episode for the same seed.
     sim_seed, planner_seed = np.random.SeedSequence(seed).spawn(2)
-    sim = paper_scenario(np.random.default_rng(sim_seed), config=sim_cfg)
+    sim = make_simulator(simulator, np.random.default_rng(sim_seed), sim_cfg)
     kwargs = {"keep_tree": True} if keep_tree and planner in ("kinoplan", "static-replan") else {}
     backend = make_planner(planner, planner_cfg, np.random.default_rng(planner_seed), **kwargs)
     goal_pose = np.array([PAPER_GOAL[0], PAPER_GOAL[1], goal_heading])
-    return run_episode(sim, goal_pose, backend, online, progress=progress)
+    result = run_episode(sim, goal_pose, backend, online, progress=progress)
+    result.metrics.update(simulator_metrics(sim))
+    return result
 
 
 def write_outputs(result: EpisodeResult, out: Path) -> Path:
@@ -160,7 +166,7 @@ def summary_line(m: dict) -> str:
 def run_cli(args) -> dict:
     sections = load_config(args.config)
     online = sections.get("online", OnlineConfig())
-    bar = _Progress(online.max_time, f"simulate ({args.planner}, {args.clock} clock)")
+    bar = _Progress(online.max_time, f"simulate ({args.planner}, {args.clock} clock, {args.sim})")
     try:
         result = episode(
             seed=args.seed,
@@ -171,6 +177,7 @@ def run_cli(args) -> dict:
             clock=args.clock,
             sections=sections,
             progress=bar,
+            simulator=args.sim,
         )
     finally:
         bar.close()

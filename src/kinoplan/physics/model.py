@@ -153,7 +153,7 @@ def build_mjcf(
              width="256" height="256"/>
     <texture name="carpet" type="2d" builtin="checker" rgb1="0.13 0.5 0.18" rgb2="0.12 0.46 0.17"
              width="512" height="512"/>
-    <material name="carpet" texture="carpet" texrepeat="11 7" reflectance="0.05"/>
+    <material name="carpet" texture="carpet" texrepeat="11 7"/>
     <material name="line" rgba="0.95 0.95 0.95 1"/>
     <material name="board" rgba="0.25 0.25 0.3 1"/>
     <material name="robot" rgba="0.95 0.8 0.1 1"/>
@@ -164,7 +164,7 @@ def build_mjcf(
   </asset>
   <worldbody>
     <light name="sun" directional="true" pos="0 0 20" dir="0.2 0.3 -1" diffuse="0.6 0.6 0.6" castshadow="true"/>
-    <camera name="overview" pos="0 -15.5 13.5" xyaxes="1 0 0 0 0.657 0.754" fovy="50"/>
+    <camera name="overview" pos="0 -12.5 11" xyaxes="1 0 0 0 0.66 0.75" fovy="50"/>
     <camera name="top" pos="0 0 21" xyaxes="1 0 0 0 1 0" fovy="45"/>
     <geom name="carpet" type="plane" size="{_f(hx, hy, 0.1)}" material="carpet" contype="0" conaffinity="0"/>
     {nl.join(_markings())}

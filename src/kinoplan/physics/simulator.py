@@ -582,6 +582,27 @@ class MujocoSimulator:
         renderer works; Debian packages ``libegl1 libgl1-mesa-dri``) or
         ``MUJOCO_GL=osmesa`` (``libosmesa6``) before importing mujoco.
         """
+        return self._render(self._data, camera, width, height)
+
+    def render_state(
+        self, robot_pose, obstacle_positions, *, camera: str = "overview", width: int = 640, height: int = 480
+    ) -> np.ndarray:
+        """An RGB image of this scene posed at ``robot_pose`` ``[x, y, θ]`` and
+        ``obstacle_positions`` (n, 2), e.g. a row of :meth:`history`; the episode's own
+        state is left alone. Needs an OpenGL context, as :meth:`render`."""
+        pose = as_array(robot_pose, "robot_pose")
+        obstacles = as_array(obstacle_positions, "obstacle_positions")
+        if pose.shape != (3,):
+            raise InvalidInputError(f"robot_pose: expected shape (3,) [x, y, theta], got {describe(robot_pose)}")
+        if obstacles.shape != (self._n, 2):
+            raise InvalidInputError(f"obstacle_positions: expected shape ({self._n}, 2), got {obstacles.shape}")
+        scratch = self._mujoco.MjData(self._model)
+        scratch.qpos[0:3] = pose
+        scratch.qpos[3:] = obstacles.ravel()
+        self._mujoco.mj_forward(self._model, scratch)
+        return self._render(scratch, camera, width, height)
+
+    def _render(self, data, camera: str, width: int, height: int) -> np.ndarray:
         if camera not in ("overview", "top"):
             raise InvalidInputError(f"camera: expected 'overview' or 'top', got {describe(camera)}")
         key = (width, height)
@@ -589,7 +610,7 @@ class MujocoSimulator:
         if renderer is None:
             renderer = self._mujoco.Renderer(self._model, height=height, width=width)
             self._renderers[key] = renderer
-        renderer.update_scene(self._data, camera=camera)
+        renderer.update_scene(data, camera=camera)
         return renderer.render()
 
     def close(self) -> None:
