@@ -64,7 +64,10 @@ def _parser() -> argparse.ArgumentParser:
 
     b = sub.add_parser("bench", help="benchmark suites, with progress bars")
     b.add_argument(
-        "suite", nargs="?", default="all", choices=["all", "steering", "world", "planner", "control", "online"]
+        "suite",
+        nargs="?",
+        default="all",
+        choices=["all", "steering", "world", "planner", "control", "online", "physics"],
     )
     b.add_argument("--out", type=Path, default=Path("out/bench"))
     b.add_argument("--quick", action="store_true")

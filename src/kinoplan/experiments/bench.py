@@ -58,6 +58,10 @@ def run(
         from . import bench_control
 
         results["control"] = bench_control.run(out, seeds=(1,) if quick else (1, 2), rounds=1 if quick else 2)
+    if suite == "physics":  # not part of "all": it needs the mujoco and gym extras
+        from . import bench_physics
+
+        results["physics"] = bench_physics.run(out, quick=quick)
     if suite in ("all", "online"):
         from . import bench_online
 

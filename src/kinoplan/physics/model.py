@@ -5,7 +5,8 @@ a hinge about the vertical), so it cannot tip or bounce and its pose is read str
 from ``qpos``. Its collision shape is a sphere at mid-height whose radius is the robot's
 radius: between bodies at the same height that is exactly the planar disc the planner
 assumes, and sphere-sphere and sphere-box are MuJoCo's cheapest contacts. What one sees
-is a cylinder (visual geoms collide with nothing).
+is a cylinder drawn as a *site* (MuJoCo draws sites and never collides them; visual
+geoms would still cost a little in every step's collision pass).
 
 Collision bits (MuJoCo collides two geoms when ``contype`` of one meets ``conaffinity``
 of the other): the robot is ``1/1``, obstacles ``2/1`` (``2/3`` when they collide with
@@ -16,7 +17,8 @@ The controlled robot's wheels are ``velocity`` actuators on sites at the wheels'
 points, acting along the drive direction: a wheel speed loop of gain ``kv`` whose
 set-point (``ctrl``, a rim speed) is limited to the wheel speed limit and whose force to
 the torque (and traction) limit. Obstacles are pushed by ``motor`` actuators on their
-slides.
+slides. A ``touch`` sensor on a sphere just around the robot's collision sphere sums the
+normal forces on it, so a step without contact on the robot costs one number to check.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ __all__ = ["ROBOT_HEIGHT", "build_mjcf"]
 #: Height of the robots' bodies [m] (MSL: at most 0.8 m; most are about 0.6-0.7 m).
 ROBOT_HEIGHT = 0.6
 
-# MSL field markings (rules 2024): 12.5 cm lines, 2 m centre circle radius, penalty area
+# MSL field markings (rules 2024; drawn as sites, as all visuals): 12.5 cm lines, 2 m centre circle radius, penalty area
 # 6.5 m x 2.25 m, goal area 3.5 m x 0.75 m, on the 18 x 12 m field inside the carpet.
 _LINE = 0.125
 _PLAY = (18.0, 12.0)
@@ -47,8 +49,8 @@ def _line(x0: float, y0: float, x1: float, y1: float) -> str:
     length = math.hypot(x1 - x0, y1 - y0)
     angle = math.degrees(math.atan2(y1 - y0, x1 - x0))
     return (
-        f'<geom type="box" size="{_f(0.5 * length + 0.5 * _LINE, 0.5 * _LINE, 0.001)}" pos="{_f(cx, cy, 0.001)}" '
-        f'euler="0 0 {angle:.6g}" material="line" contype="0" conaffinity="0"/>'
+        f'<site type="box" size="{_f(0.5 * length + 0.5 * _LINE, 0.5 * _LINE, 0.001)}" pos="{_f(cx, cy, 0.001)}" '
+        f'euler="0 0 {angle:.6g}" material="line"/>'
     )
 
 
@@ -110,9 +112,9 @@ def build_mjcf(
             f'<site name="wheel{i}" pos="{_f(px, py, -z + physics.wheel_radius)}" euler="0 0 {heading:.6g}" group="4"/>'
         )
         wheels.append(
-            f'<geom type="cylinder" size="{_f(physics.wheel_radius, 0.015)}" '
+            f'<site type="cylinder" size="{_f(physics.wheel_radius, 0.015)}" '
             f'pos="{_f(px * 1.12, py * 1.12, -z + physics.wheel_radius)}" '
-            f'zaxis="{_f(math.cos(delta), math.sin(delta), 0.0)}" material="wheel" contype="0" conaffinity="0"/>'
+            f'zaxis="{_f(math.cos(delta), math.sin(delta), 0.0)}" material="wheel"/>'
         )
         actuators.append(
             f'<velocity name="wheel{i}" site="wheel{i}" gear="1 0 0 0 0 0" kv="{speed_gain:.6g}" '
@@ -130,9 +132,8 @@ def build_mjcf(
       <inertial pos="0 0 0" mass="{physics.obstacle_mass:.6g}" diaginertia="1 1 1"/>
       <geom name="obstacle{k}" type="sphere" size="{rho:.6g}" contype="2" conaffinity="{obstacle_affinity}"
             friction="{friction}" group="3"/>
-      <geom type="cylinder" size="{_f(rho, z)}" material="opponent" contype="0" conaffinity="0"/>
-      <geom type="cylinder" size="{_f(0.6 * rho, 0.01)}" pos="0 0 {z:.6g}" material="marker"
-            contype="0" conaffinity="0"/>
+      <site type="cylinder" size="{_f(rho, z)}" material="opponent"/>
+      <site type="cylinder" size="{_f(0.6 * rho, 0.01)}" pos="0 0 {z:.6g}" material="marker"/>
     </body>"""
         )
         actuators.append(f'<motor name="obstacle{k}_x" joint="obstacle{k}_x"/>')
@@ -177,10 +178,10 @@ def build_mjcf(
       <inertial pos="0 0 0" mass="{physics.robot_mass:.6g}"
                 diaginertia="{_f(physics.robot_inertia, physics.robot_inertia, physics.robot_inertia)}"/>
       <geom name="robot" type="sphere" size="{r:.6g}" contype="1" conaffinity="1" friction="{friction}" group="3"/>
-      <geom type="cylinder" size="{_f(r, z - physics.wheel_radius)}" pos="0 0 {physics.wheel_radius:.6g}"
-            material="robot" contype="0" conaffinity="0"/>
-      <geom type="box" size="{_f(0.5 * r, 0.04, 0.01)}" pos="{_f(0.5 * r, 0.0, z)}" material="marker"
-            contype="0" conaffinity="0"/>
+      <site type="cylinder" size="{_f(r, z - physics.wheel_radius)}" pos="0 0 {physics.wheel_radius:.6g}"
+            material="robot"/>
+      <site type="box" size="{_f(0.5 * r, 0.04, 0.01)}" pos="{_f(0.5 * r, 0.0, z)}" material="marker"/>
+      <site name="robot_touch" type="sphere" size="{r + 0.01:.6g}" group="4"/>
       {nl.join(wheels)}
       {nl.join(sites)}
     </body>{"".join(obstacles)}
@@ -188,5 +189,8 @@ def build_mjcf(
   <actuator>
     {(chr(10) + "    ").join(actuators)}
   </actuator>
+  <sensor>
+    <touch name="robot_touch" site="robot_touch"/>
+  </sensor>
 </mujoco>
 """

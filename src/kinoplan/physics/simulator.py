@@ -279,19 +279,19 @@ class MujocoSimulator:
             data.qfrc_applied[0:2] = ph.robot_mass * self._rng.normal(0.0, cfg.velocity_noise, 2) / dt
             data.qfrc_applied[2] = ph.robot_inertia * self._rng.normal(0.0, cfg.rate_noise) / dt
 
-        contact_possible = self._robot_contact_possible(robot_before, obstacles_before, obstacle_velocity)
-        left, limited = self._substeps, False
+        watch = self._robot_contact_possible(robot_before, obstacles_before, obstacle_velocity)
+        left, ramped = self._substeps, True
+        self._torque_limited_ticks += self._drive_wheels(rim)
         while left:
-            ramped = self._drive_wheels(rim)
-            limited = limited or ramped
-            if not (ramped or contact_possible):  # nothing left to watch: one call for the rest
+            if not (ramped or watch):  # nothing left to watch: one call for the rest
                 mujoco.mj_step(model, data, left)
                 break
             mujoco.mj_step(model, data)
             left -= 1
-            if data.ncon:
+            if watch and data.sensordata[0] > 0.0:
                 self._read_contacts()
-        self._torque_limited_ticks += limited
+            if ramped and left:  # once the set-points are reached they stay (the actuators' own limit holds)
+                ramped = self._drive_wheels(rim)
 
         self._step += 1
         self._t = self._step * dt
@@ -336,11 +336,11 @@ class MujocoSimulator:
     def _robot_contact_possible(self, pose: np.ndarray, obstacles: np.ndarray, velocity: np.ndarray) -> bool:
         """Whether anything might touch the robot within the coming tick (conservative).
 
-        Without contacts now, bodies accelerate by their actuators only (a few m/s²);
-        a collision between two obstacles beside the robot can at most about double an
+        Bodies accelerate by their actuators only (a few m/s²) unless they collide; a
+        collision between two obstacles beside the robot can at most about double an
         obstacle's speed (equal masses), hence the factor 3 on the fastest obstacle.
         """
-        if self._data.ncon:
+        if self._data.sensordata[0] > 0.0:  # touching something now
             return True
         dt = self._config.dt
         v = self._data.qvel
