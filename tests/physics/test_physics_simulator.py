@@ -201,3 +201,16 @@ def test_bad_input_names_the_argument():
         MujocoSimulator(ALONE, obstacles=[ObstacleSpec(position=(30.0, 0.0))])
     with pytest.raises(InvalidInputError, match="camera"):
         sim.render(camera="side")
+
+
+def test_import_kinoplan_stays_light():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, kinoplan, kinoplan.physics, kinoplan.sim; kinoplan.Simulator; kinoplan.physics.PhysicsConfig();"
+        "print(sorted(m for m in ('mujoco', 'gymnasium') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"  # the extras load only when a simulator or env is built
