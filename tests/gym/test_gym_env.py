@@ -53,18 +53,19 @@ def test_check_env_passes(sim):
     check_env(env, skip_render_check=sim == "mujoco")
 
 
-def test_registered_for_make_and_make_vec():
+@pytest.mark.parametrize("sim", SIMS)
+def test_registered_for_make_and_make_vec(sim):
     assert ENV_ID in gym.registry
-    env = gym.make(ENV_ID, n_obstacles=2)
-    assert isinstance(env.unwrapped, NavigationEnv)
-    vec = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="sync", n_obstacles=2)
+    env = gym.make(ENV_ID, sim=sim, n_obstacles=2)
+    assert isinstance(env.unwrapped, NavigationEnv) and env.unwrapped.sim_kind == sim
+    vec = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="sync", sim=sim, n_obstacles=2)
     obs, _ = vec.reset(seed=7)
     assert obs["robot"].shape == (3, 6) and obs["obstacles"].shape == (3, 2, 5)
     # Sub-environments get different seeds, so different obstacles.
     assert not np.array_equal(obs["obstacles"][0], obs["obstacles"][1])
     obs, reward, terminated, truncated, _ = vec.step(np.zeros((3, 3), dtype=np.float32))
     assert reward.shape == terminated.shape == truncated.shape == (3,)
-    np.testing.assert_allclose(reward, -1.0 / 60)  # standing still: the time penalty only
+    np.testing.assert_allclose(reward, -1.0 / 60, atol=1e-9)  # standing still: the time penalty only
     vec.close()
 
 
