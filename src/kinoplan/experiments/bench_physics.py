@@ -32,17 +32,29 @@ def _tracking_error(result) -> np.ndarray:
 
 
 def bench_speed(seeds=(1, 2, 3)) -> dict:
-    """Real-time factors of MuJoCo episodes (planner included) and of the bare simulator."""
+    """Real-time factors of MuJoCo episodes (planner included, with the product default
+    ``OnlineConfig()`` and the paper's preset ``OnlineConfig.paper()``) and of the bare
+    simulator replaying an episode's commands."""
+    from ..online.config import OnlineConfig
     from ..physics import paper_scenario
     from .episode import episode
 
     episode(seed=0, simulator="mujoco")  # load the compiled kernels and MuJoCo once
-    wall, cpu = [], []
-    for seed in seeds:
-        tick, cpu_tick = time.perf_counter(), time.process_time()
-        result = episode(seed=seed, simulator="mujoco")
-        wall.append(result.metrics["episode_time"] / (time.perf_counter() - tick))
-        cpu.append(result.metrics["episode_time"] / (time.process_time() - cpu_tick))
+    res: dict = {}
+    for preset, online in (("product", OnlineConfig()), ("paper", OnlineConfig.paper())):
+        wall, cpu = [], []
+        for seed in seeds:
+            tick, cpu_tick = time.perf_counter(), time.process_time()
+            result = episode(seed=seed, simulator="mujoco", sections={"online": online})
+            wall.append(result.metrics["episode_time"] / (time.perf_counter() - tick))
+            cpu.append(result.metrics["episode_time"] / (time.process_time() - cpu_tick))
+        # CPU time of this process: what one core does, whatever else the machine runs.
+        res[f"episode_realtime_factor_wall_{preset}"] = [float(f) for f in wall]
+        res[f"episode_realtime_factor_cpu_{preset}"] = [float(f) for f in cpu]
+        print(
+            f"physics speed ({preset} settings): episodes at {np.median(cpu):.0f}x real time per core-second "
+            f"(wall clock {np.median(wall):.0f}x; median of {len(cpu)}, planner included)"
+        )
     # The bare simulator: the last episode's commands replayed into the same scene (the
     # same seed gives the same states), so only the physics and the bookkeeping count.
     sim = paper_scenario(np.random.default_rng(np.random.SeedSequence(seeds[-1]).spawn(2)[0]))
@@ -53,19 +65,14 @@ def bench_speed(seeds=(1, 2, 3)) -> dict:
     bare = len(commands) * sim.config.dt / (time.process_time() - cpu_tick)
     if not np.allclose(sim.robot_pose, result.history.robot_pose[-1]):
         raise RuntimeError("bench physics: the replayed episode differs from the recorded one")
-    # CPU time of this process: what one core does, whatever else the machine runs.
-    res = {
-        "physics_timestep_ms": sim.timestep * 1e3,
-        "substeps_per_tick": sim.substeps,
-        "episode_realtime_factor_wall": [float(f) for f in wall],
-        "episode_realtime_factor_cpu": [float(f) for f in cpu],
-        "episode_realtime_factor_cpu_median": float(np.median(cpu)),
-        "bare_simulator_realtime_factor_cpu": float(bare),
-    }
+    res.update(
+        physics_timestep_ms=sim.timestep * 1e3,
+        substeps_per_tick=sim.substeps,
+        bare_simulator_realtime_factor_cpu=float(bare),
+    )
     print(
-        f"physics speed: episodes at {np.median(cpu):.0f}x real time per core-second "
-        f"(wall clock {np.median(wall):.0f}x; median of {len(cpu)}, planner included), bare simulator {bare:.0f}x; "
-        f"{sim.substeps} steps of {sim.timestep * 1e3:.2f} ms per 60 Hz tick"
+        f"physics speed: bare simulator {bare:.0f}x real time per core-second; "
+        f"{sim.substeps} steps of {sim.timestep * 1e3:.2f} ms per 60 Hz tick, {len(sim.obstacle_radii)} obstacles"
     )
     return res
 
