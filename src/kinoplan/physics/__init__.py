@@ -12,27 +12,28 @@ simulation needs no GL context; only :meth:`MujocoSimulator.render` does.
 
 Tracking under physics
 ----------------------
-The online loop's PI tracker (paper gains ``a_P = 3``, ``a_I = 5``; feed-forward read
-75 ms ahead, ``TrackerConfig.feedforward_lookahead``) was tuned on the kinematic base's
-60 ms lag. The wheel model's speed loops are given the same translational time constant
+The runtime's PI tracker (paper gains ``a_P = 3``, ``a_I = 5``; feed-forward read 75 ms
+ahead, ``TrackerConfig.feedforward_lookahead``) was tuned on the kinematic base's 60 ms
+lag. The wheel model's speed loops are given the same translational time constant
 (``PhysicsConfig.wheel_gain``), so the same look-ahead is best against them too.
-``kinoplan bench physics`` measured, over the paper's episode with seeds 1-10 (mean
-distance robot-reference):
+``kinoplan bench physics`` measured, over the paper's episode with seeds 1-10 and the
+product default ``OnlineConfig()`` (mean distance between robot and reference):
 
 ==========================  =========  ======  =====
 look-ahead, a_P, a_I        kinematic  MuJoCo  ratio
 ==========================  =========  ======  =====
-0 ms, 3, 5 (paper)          15.6 mm    14.4    0.93
-50 ms, 3, 5                 6.8        7.7     1.13
-75 ms, 3, 5 (default)       4.9        6.1     1.24
-100 ms, 3, 5                8.0        9.4     1.18
-75 ms, 5, 10                6.1        5.4     0.89
-75 ms, 2, 3                 5.7        7.1     1.25
+0 ms, 3, 5 (paper's law)    16.5 mm    16.8    1.02
+50 ms, 3, 5                 4.7        4.6     0.97
+75 ms, 3, 5 (default)       1.5        1.8     1.22
+100 ms, 3, 5                7.4        7.4     1.00
+75 ms, 5, 10                0.9        1.1     1.25
+75 ms, 2, 3                 2.1        2.5     1.22
 ==========================  =========  ======  =====
 
-Every episode reached the goal without contact in both simulators. The default stays:
-it is best for the kinematic base and within 1.25x of it in MuJoCo; stiffer gains
-(5, 10) would gain 12 % in MuJoCo and lose 23 % on the kinematic base.
+Every episode reached the goal without contact in both simulators. The 75 ms
+look-ahead is best in both; under the wheel model the error stays within 1.25x of the
+kinematic base's for every variant. Stiffer gains (5, 10) cut the error by a third in
+both simulators (a candidate default for the tracker; the paper's gains are kept here).
 """
 
 from .config import PhysicsConfig
