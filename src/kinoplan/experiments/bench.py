@@ -40,7 +40,14 @@ def bench_steering(out: Path, *, pairs: int = 100_000, repeats: int = 7) -> dict
 
 
 def run(
-    suite: str, out_dir: str | Path, *, quick: bool = False, episodes: int = 20, seed: int = 0, sim: str = "kinematic"
+    suite: str,
+    out_dir: str | Path,
+    *,
+    quick: bool = False,
+    episodes: int = 20,
+    seed: int = 0,
+    planners=None,
+    sim: str = "kinematic",
 ) -> dict:
     out = Path(out_dir)
     results = {}
@@ -58,12 +65,36 @@ def run(
         from . import bench_control
 
         results["control"] = bench_control.run(out, seeds=(1,) if quick else (1, 2), rounds=1 if quick else 2)
+    if suite in ("all", "online"):
+        from . import bench_online
+
+        kwargs = {} if planners is None else {"planners": tuple(planners)}
+        if planners is None and not _orca_available():
+            kwargs["planners"] = tuple(p for p in bench_online.PLANNER_NAMES if p != "orca")
+            print("bench online: the orca row needs the optional pyrvo (pip install 'kinoplan[orca]'); skipped")
+        results["online"] = bench_online.run(
+            out, episodes=min(episodes, 4) if quick else episodes, seed=seed, sim=sim, **kwargs
+        )
     if suite == "physics":  # not part of "all": it needs the mujoco and gym extras
         from . import bench_physics
 
         results["physics"] = bench_physics.run(out, quick=quick)
-    if suite in ("all", "online"):
-        from . import bench_online
+    if suite == "orca-world":
+        from . import bench_orca_world
 
-        results["online"] = bench_online.run(out, episodes=min(episodes, 4) if quick else episodes, seed=seed, sim=sim)
+        results["orca-world"] = bench_orca_world.run(out, episodes=min(episodes, 4) if quick else episodes, seed=seed)
+    if suite == "soak":  # not part of "all": it measures memory over a long run, not speed
+        from . import bench_soak
+
+        results["soak"] = bench_soak.run(out, plans=1_000 if quick else 10_000, seed=seed)
+    if suite == "soak-drive":  # an hour of simulated driving through one Navigator
+        from . import bench_soak_drive
+
+        results["soak-drive"] = bench_soak_drive.run(out, minutes=2.0 if quick else 60.0, seed=seed)
     return results
+
+
+def _orca_available() -> bool:
+    from ..online.orca import orca_available
+
+    return orca_available()
