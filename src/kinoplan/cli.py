@@ -131,10 +131,11 @@ def _parser() -> argparse.ArgumentParser:
             "orca-world",
             "soak",
             "soak-drive",
+            "sweep",
             "physics",
         ],
-        help="orca-world, soak, soak-drive and physics are not part of 'all' (they take minutes to an hour; "
-        "physics needs the mujoco and gym extras)",
+        help="orca-world, soak, soak-drive, sweep and physics are not part of 'all' (they take minutes to an "
+        "hour; physics needs the mujoco and gym extras)",
     )
     b.add_argument("--out", type=Path, default=Path("out/bench"))
     b.add_argument("--quick", action="store_true")
@@ -147,6 +148,14 @@ def _parser() -> argparse.ArgumentParser:
         help="bench online: comma-separated rows (default all: kinoplan,paper,kinoplan-cv,sampling,"
         "static-replan,direct,orca)",
     )
+    b.add_argument("--scheduler", default=None, help="bench online on a Dask cluster, tcp://HOST:PORT")
+
+    w = sub.add_parser("sweep", help="seeded episodes over a grid of settings; resumable, local or Dask")
+    w.add_argument("--config", type=Path, required=True, help="sweep TOML: [sweep], [grid] and/or [[list]]")
+    w.add_argument("--scheduler", default=None, help="a Dask scheduler tcp://HOST:PORT (default: local processes)")
+    w.add_argument("--workers", type=_int_in(1), default=None, help="local worker processes (default: cores)")
+    w.add_argument("--out", type=Path, default=None, help="output folder (default: [sweep] output)")
+    w.add_argument("--no-plots", action="store_true", help="skip sweep.png")
     return p
 
 
@@ -208,7 +217,7 @@ def main(argv: list[str] | None = None) -> int:
             f"kinoplan {args.command}: {extra[0]}: expected an argument of `kinoplan {args.command} --help`, "
             f"got an unknown one\n",
         )
-    if args.command in ("bench", "reproduce"):
+    if args.command in ("bench", "reproduce", "sweep"):
         # Benchmarks measure compiled speed: compile even on a cold cache (see kinoplan._jit).
         os.environ.setdefault("KINOPLAN_JIT", "1")
     if args.command == "demo" and args.frames:
@@ -254,8 +263,13 @@ def main(argv: list[str] | None = None) -> int:
                 episodes=args.episodes,
                 seed=args.seed,
                 planners=planners,
+                scheduler=args.scheduler,
                 sim=args.sim,
             )
+        elif args.command == "sweep":
+            from .experiments.sweep import run_cli as run_sweep
+
+            run_sweep(args)
     except InvalidInputError as exc:
         print(f"kinoplan {args.command}: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2

@@ -47,6 +47,7 @@ def run(
     episodes: int = 20,
     seed: int = 0,
     planners=None,
+    scheduler: str | None = None,
     sim: str = "kinematic",
 ) -> dict:
     out = Path(out_dir)
@@ -65,6 +66,12 @@ def run(
         from . import bench_control
 
         results["control"] = bench_control.run(out, seeds=(1,) if quick else (1, 2), rounds=1 if quick else 2)
+    if suite == "sweep":  # not part of "all": it starts Dask clusters of its own
+        from . import bench_sweep
+
+        results["sweep"] = bench_sweep.run(
+            out, episodes=6 if quick else 16, trivial=200 if quick else 1000, scheduler=scheduler
+        )
     if suite in ("all", "online"):
         from . import bench_online
 
@@ -72,9 +79,8 @@ def run(
         if planners is None and not _orca_available():
             kwargs["planners"] = tuple(p for p in bench_online.PLANNER_NAMES if p != "orca")
             print("bench online: the orca row needs the optional pyrvo (pip install 'kinoplan[orca]'); skipped")
-        results["online"] = bench_online.run(
-            out, episodes=min(episodes, 4) if quick else episodes, seed=seed, sim=sim, **kwargs
-        )
+        n = min(episodes, 4) if quick else episodes
+        results["online"] = bench_online.run(out, episodes=n, seed=seed, scheduler=scheduler, sim=sim, **kwargs)
     if suite == "physics":  # not part of "all": it needs the mujoco and gym extras
         from . import bench_physics
 
