@@ -78,6 +78,28 @@ def _nonnegative_float(text: str) -> float:
 _seed = _int_in(0)  # numpy's SeedSequence takes integers >= 0 (of any size)
 
 
+def _add_recording(p: argparse.ArgumentParser) -> None:
+    """``--record FILE.mcap`` and ``--live`` (Foxglove; the ``foxglove`` extra)."""
+    p.add_argument("--record", type=Path, default=None, metavar="FILE.mcap", help="write a Foxglove MCAP recording")
+    p.add_argument("--live", action="store_true", help="serve a Foxglove WebSocket (ws://HOST:PORT)")
+    p.add_argument("--host", default="127.0.0.1", help="address --live binds (default: loopback only)")
+    p.add_argument("--port", type=_int_in(0, 65535), default=8765, help="port --live binds (0: any free one)")
+
+
+def _recording(args) -> dict | None:
+    if args.record is None and not args.live:
+        return None
+    return {"path": args.record, "live": args.live, "host": args.host, "port": args.port}
+
+
+def _split_ros_args(argv: list[str]) -> tuple[list[str], list[str]]:
+    """ROS remappings and private parameters (``odom:=/r1/odom``, ``_rate:=30``) apart
+    from the options argparse reads (only for ``ros`` and ``ros-sim``)."""
+    if not argv or argv[0] not in ("ros", "ros-sim"):
+        return argv, []
+    return [a for a in argv if ":=" not in a], [a for a in argv if ":=" in a]
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="kinoplan", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -91,6 +113,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     d.add_argument("--sim", choices=["kinematic", "mujoco"], default="kinematic", help="simulator (mujoco: physics)")
     d.add_argument("--frames", action="store_true", help="with --sim mujoco: rendered frames every 1.4 s (needs GL)")
+    _add_recording(d)
 
     s = sub.add_parser(
         "simulate",
@@ -109,6 +132,21 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--planner", default="kinoplan", help="kinoplan, static-replan, direct or sampling")
     s.add_argument("--config", type=Path, default=None, help="TOML file with [planner], [tracker], [sim], [online]")
     s.add_argument("--out", type=Path, default=Path("out/simulate"))
+    _add_recording(s)
+
+    n = sub.add_parser("ros", help="ROS 1 node around the Navigator (odom, goal, obstacles -> cmd_vel)")
+    n.add_argument("--seed", type=_seed, default=0)
+    n.add_argument("--config", type=Path, default=None, help="TOML file with [planner], [tracker], [online]")
+    _add_recording(n)
+
+    rs = sub.add_parser("ros-sim", help="kinoplan's simulator as a ROS 1 node (odom, obstacles; takes cmd_vel)")
+    rs.add_argument("--seed", type=_seed, default=0)
+    rs.add_argument("--obstacles", type=_int_in(0), default=8)
+    rs.add_argument("--obstacle-speed", type=_nonnegative_float, default=1.5)
+    rs.add_argument("--max-time", type=_nonnegative_float, default=None, help="stop after this many simulated s")
+    rs.add_argument("--stop-at-goal", action="store_true", help="end 0.5 s after arrival, as an episode does")
+    rs.add_argument("--sim-time", action="store_true", help="set /use_sim_time and publish /clock")
+    rs.add_argument("--no-obstacle-velocities", action="store_true", help="obstacles without velocities")
 
     r = sub.add_parser("reproduce", help="the paper's tables and figures")
     r.add_argument("--out", type=Path, default=Path("out/reproduce"))
@@ -192,6 +230,10 @@ def _check(args) -> object:
 
     if getattr(args, "out", None) is not None:
         check_out_dir(args.out)
+    if getattr(args, "record", None) is not None:
+        check_out_dir(args.record.parent, "--record")
+        if args.record.is_dir():
+            raise InvalidInputError(f"--record: expected a file path (FILE.mcap), got a directory {str(args.record)!r}")
     if args.command == "simulate":
         from .experiments import settings
         from .online.planners import PLANNERS
@@ -210,6 +252,7 @@ def _check(args) -> object:
 
 def main(argv: list[str] | None = None) -> int:
     parser = _parser()
+    argv, ros_argv = _split_ros_args(sys.argv[1:] if argv is None else list(argv))
     args, extra = parser.parse_known_args(argv)
     if extra:
         parser.exit(
@@ -237,6 +280,7 @@ def main(argv: list[str] | None = None) -> int:
                 preset=args.preset,
                 sim=args.sim,
                 frames=args.frames,
+                recording=_recording(args),
             )
         elif args.command == "simulate":
             from .experiments.episode import run_cli
@@ -270,6 +314,21 @@ def main(argv: list[str] | None = None) -> int:
             from .experiments.sweep import run_cli as run_sweep
 
             run_sweep(args)
+        elif args.command in ("ros", "ros-sim"):
+            from .ros import RosUnavailableError
+
+            try:
+                if args.command == "ros":
+                    from .experiments.episode import load_config
+                    from .ros.node import run as run_ros
+
+                    return run_ros(args, load_config(args.config), ros_argv)
+                from .ros.sim_node import run as run_ros_sim
+
+                return run_ros_sim(args, ros_argv)
+            except RosUnavailableError as exc:
+                print(f"kinoplan {args.command}: {exc}", file=sys.stderr)
+                return 2
     except InvalidInputError as exc:
         print(f"kinoplan {args.command}: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2

@@ -12,7 +12,7 @@ from kinoplan.experiments.simulators import make_simulator, simulator_metrics
 from kinoplan.sim import Simulator, SimulatorLike
 
 if os.environ.get("CI", "").lower() == "true":
-    import mujoco  # noqa: F401  (CI installs the mujoco extra)
+    import mujoco  # CI installs the mujoco extra: a missing one must fail
 
     HAVE_MUJOCO = True
 else:
