@@ -111,6 +111,8 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument(
         "--preset", choices=["product", "paper"], default="product", help="runtime settings (default: product)"
     )
+    d.add_argument("--sim", choices=["kinematic", "mujoco"], default="kinematic", help="simulator (mujoco: physics)")
+    d.add_argument("--frames", action="store_true", help="with --sim mujoco: rendered frames every 1.4 s (needs GL)")
     _add_recording(d)
 
     s = sub.add_parser(
@@ -126,6 +128,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--obstacle-speed", type=_nonnegative_float, default=None, help="their top speed [m/s] (1.5)")
     s.add_argument("--tree-size", type=_int_in(1), default=None, help="RRT* nodes per plan (75; at most 2000)")
     s.add_argument("--clock", choices=["sim", "wall"], default=None, help="sim (deterministic; the default) or wall")
+    s.add_argument("--sim", choices=["kinematic", "mujoco"], default="kinematic", help="simulator (mujoco: physics)")
     s.add_argument("--planner", default="kinoplan", help="kinoplan, static-replan, direct or sampling")
     s.add_argument("--config", type=Path, default=None, help="TOML file with [planner], [tracker], [sim], [online]")
     s.add_argument("--out", type=Path, default=Path("out/simulate"))
@@ -167,13 +170,16 @@ def _parser() -> argparse.ArgumentParser:
             "soak",
             "soak-drive",
             "sweep",
+            "physics",
         ],
-        help="orca-world, soak, soak-drive and sweep are not part of 'all' (they take minutes to an hour)",
+        help="orca-world, soak, soak-drive, sweep and physics are not part of 'all' (they take minutes to an "
+        "hour; physics needs the mujoco and gym extras)",
     )
     b.add_argument("--out", type=Path, default=Path("out/bench"))
     b.add_argument("--quick", action="store_true")
     b.add_argument("--episodes", type=_int_in(1, MAX_EPISODES), default=20, help="per planner (at most 1000)")
     b.add_argument("--seed", type=_seed, default=0)
+    b.add_argument("--sim", choices=["kinematic", "mujoco"], default="kinematic", help="simulator for bench online")
     b.add_argument(
         "--planners",
         default=None,
@@ -257,6 +263,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.command in ("bench", "reproduce", "sweep"):
         # Benchmarks measure compiled speed: compile even on a cold cache (see kinoplan._jit).
         os.environ.setdefault("KINOPLAN_JIT", "1")
+    if args.command == "demo" and args.frames:
+        # Headless rendering: EGL (Mesa's software renderer will do), chosen before mujoco loads.
+        os.environ.setdefault("MUJOCO_GL", "egl")
     from .errors import InvalidInputError
 
     try:
@@ -269,6 +278,8 @@ def main(argv: list[str] | None = None) -> int:
                 seed=args.seed,
                 animation=not args.no_animation,
                 preset=args.preset,
+                sim=args.sim,
+                frames=args.frames,
                 recording=_recording(args),
             )
         elif args.command == "simulate":
@@ -297,6 +308,7 @@ def main(argv: list[str] | None = None) -> int:
                 seed=args.seed,
                 planners=planners,
                 scheduler=args.scheduler,
+                sim=args.sim,
             )
         elif args.command == "sweep":
             from .experiments.sweep import run_cli as run_sweep
@@ -319,6 +331,11 @@ def main(argv: list[str] | None = None) -> int:
                 return 2
     except InvalidInputError as exc:
         print(f"kinoplan {args.command}: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    except ImportError as exc:
+        if "pip install 'kinoplan[" not in str(exc):  # only the optional extras' own message
+            raise
+        print(f"kinoplan {args.command}: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:  # e.g. the disk filled up while writing: not an argument error
         print(f"kinoplan {args.command}: {exc}", file=sys.stderr)

@@ -48,6 +48,7 @@ def run(
     seed: int = 0,
     planners=None,
     scheduler: str | None = None,
+    sim: str = "kinematic",
 ) -> dict:
     out = Path(out_dir)
     results = {}
@@ -79,7 +80,11 @@ def run(
             kwargs["planners"] = tuple(p for p in bench_online.PLANNER_NAMES if p != "orca")
             print("bench online: the orca row needs the optional pyrvo (pip install 'kinoplan[orca]'); skipped")
         n = min(episodes, 4) if quick else episodes
-        results["online"] = bench_online.run(out, episodes=n, seed=seed, scheduler=scheduler, **kwargs)
+        results["online"] = bench_online.run(out, episodes=n, seed=seed, scheduler=scheduler, sim=sim, **kwargs)
+    if suite == "physics":  # not part of "all": it needs the mujoco and gym extras
+        from . import bench_physics
+
+        results["physics"] = bench_physics.run(out, quick=quick)
     if suite == "orca-world":
         from . import bench_orca_world
 

@@ -66,11 +66,11 @@ def _warm() -> None:
     )
 
 
-def _one(planner: str, seed: int) -> dict:
+def _one(planner: str, seed: int, sim: str = "kinematic") -> dict:
     from .episode import episode
 
     name, config = variant_config(planner)
-    m = episode(seed=seed, planner=name, sections={"online": config}).metrics
+    m = episode(seed=seed, planner=name, sections={"online": config}, simulator=sim).metrics
     return {**m, "planner": planner, "seed": seed}  # the label, not the back end's own name
 
 
@@ -185,8 +185,10 @@ def run(
     scheduler: str | None = None,
     progress: bool = True,
     plots: bool = True,
+    sim: str = "kinematic",
 ) -> list[dict]:
-    """Run ``episodes`` seeded episodes per planner; write and return the summary rows.
+    """Run ``episodes`` seeded episodes per planner in simulator ``sim`` (``"kinematic"``
+    or ``"mujoco"``); write and return the summary rows.
 
     Episodes run on local worker processes (``workers``, default all cores), or on the
     Dask cluster at ``scheduler`` (``"tcp://HOST:PORT"``, the ``dask`` extra): see
@@ -200,13 +202,13 @@ def run(
         variant_config(label)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    jobs = [(p, seed + i) for i in range(episodes) for p in planners]
+    jobs = [(p, seed + i, sim) for i in range(episodes) for p in planners]
     bar = None
     if progress:
         try:
             from tqdm import tqdm
 
-            bar = tqdm(total=len(jobs), desc="bench online", unit="episode", file=sys.stderr)
+            bar = tqdm(total=len(jobs), desc=f"bench online ({sim})", unit="episode", file=sys.stderr)
         except ImportError:  # pragma: no cover
             bar = None
     results: list[dict] = []

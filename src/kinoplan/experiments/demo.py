@@ -11,7 +11,9 @@ Settings"). Writes into DIR:
   Realized Trajectory");
 * ``snapshots.png`` — the field every 1.4 s (paper Fig. "Snapshots ... on Gazebo");
 * ``timespace.png`` — the tree and the plan in time-space (paper Fig. "... on RViz");
-* ``episode.gif`` — an animation of the whole episode.
+* ``episode.gif`` — an animation of the whole episode;
+* with ``sim="mujoco"`` and ``frames=True``, ``frame_<t>s.png`` — MuJoCo's rendered view
+  every 1.4 s (needs an OpenGL context: ``MUJOCO_GL=egl`` headless).
 """
 
 from __future__ import annotations
@@ -32,6 +34,8 @@ def run(
     max_time: float | None = None,
     clock: str = "sim",
     preset: str = "product",
+    sim: str = "kinematic",
+    frames: bool = False,
     recording: dict | None = None,
 ) -> dict:
     from .. import viz
@@ -46,16 +50,22 @@ def run(
         from ..errors import InvalidInputError
 
         raise InvalidInputError(f"preset: expected 'product' or 'paper', got {preset!r}")
+    if frames and sim != "mujoco":
+        from ..errors import InvalidInputError
+
+        raise InvalidInputError(f"frames: rendered frames need sim='mujoco', got sim={sim!r}")
     online = OnlineConfig.paper() if preset == "paper" else OnlineConfig()
     sections = {"online": online if max_time is None else replace(online, max_time=max_time)}
     print(
         f"kinoplan demo: corner-to-corner crossing among 8 moving robots "
-        f"(seed {seed}, {clock} clock, {preset} settings)"
+        f"(seed {seed}, {clock} clock, {preset} settings, {sim})"
     )
     bar = _Progress(40.0 if max_time is None else max_time, "episode")
     tick = time.perf_counter()
     try:
-        result = episode(seed=seed, planner="kinoplan", clock=clock, sections=sections, keep_tree=True, progress=bar)
+        result = episode(
+            seed=seed, planner="kinoplan", clock=clock, sections=sections, keep_tree=True, progress=bar, simulator=sim
+        )
     finally:
         bar.close()
     wall = time.perf_counter() - tick
@@ -76,5 +86,11 @@ def run(
         fn(result, out / name)
         files.append(out / name)
         print(f"  {name:<14} {time.perf_counter() - tick:5.1f} s")
+    if frames:
+        tick = time.perf_counter()
+        from .simulators import rendered_frames
+
+        files += rendered_frames(result, out)
+        print(f"  frame_*.png    {time.perf_counter() - tick:5.1f} s")
     print(f"outputs -> {out}")
     return {"metrics": result.metrics, "files": [str(f) for f in files]}

@@ -20,8 +20,9 @@ import numpy as np
 
 from ..online.config import OnlineConfig
 from ..online.loop import EpisodeResult, run_episode
-from ..sim import PAPER_GOAL, paper_config, paper_scenario
+from ..sim import PAPER_GOAL, paper_config
 from . import settings
+from .simulators import make_simulator, simulator_metrics
 
 __all__ = ["episode", "load_config", "record_outputs", "run_cli", "write_outputs"]
 
@@ -46,6 +47,7 @@ def episode(
     keep_tree: bool = False,
     goal_heading: float = math.pi / 2,
     progress=None,
+    simulator: str = "kinematic",
 ) -> EpisodeResult:
     """Run the paper's scenario once and return the :class:`EpisodeResult`.
 
@@ -54,6 +56,9 @@ def episode(
     holds config dataclasses as resolved by :mod:`kinoplan.experiments.settings` (a given
     ``sim`` is used as is; absent ones are the paper's); ``n_obstacles``,
     ``obstacle_speed``, ``tree_size`` and ``clock`` override them only when not ``None``.
+    ``simulator`` is ``"kinematic"`` or ``"mujoco"``
+    (:func:`~kinoplan.experiments.simulators.make_simulator`); the metrics then also say
+    which, with the simulator's own extra metrics.
     """
     sections = dict(sections or {})
     online = sections.get("online", OnlineConfig())
@@ -70,9 +75,9 @@ def episode(
     # Independent streams: the obstacles' placement and motion depend on the seed alone,
     # so every planner meets the same episode for the same seed.
     sim_seed, planner_seed = np.random.SeedSequence(seed).spawn(2)
-    sim = paper_scenario(np.random.default_rng(sim_seed), config=sim_cfg)
+    sim = make_simulator(simulator, np.random.default_rng(sim_seed), sim_cfg)
     goal_pose = np.array([PAPER_GOAL[0], PAPER_GOAL[1], goal_heading])
-    return run_episode(
+    result = run_episode(
         sim,
         goal_pose,
         planner,
@@ -81,6 +86,8 @@ def episode(
         keep_tree=keep_tree,
         progress=progress,
     )
+    result.metrics.update(simulator_metrics(sim))
+    return result
 
 
 def write_outputs(result: EpisodeResult, out: Path) -> Path:
@@ -180,12 +187,18 @@ def run_cli(args, resolved: settings.Settings | None = None) -> dict:
             clock=args.clock,
         )
     online = resolved.online
-    bar = _Progress(online.max_time, f"simulate ({args.planner}, {online.clock} clock)")
+    sim = getattr(args, "sim", "kinematic")
+    bar = _Progress(online.max_time, f"simulate ({args.planner}, {online.clock} clock, {sim})")
     recording = getattr(args, "record", None) is not None or getattr(args, "live", False)
     tick = time.perf_counter()
     try:
         result = episode(
-            seed=args.seed, planner=args.planner, sections=resolved.sections(), progress=bar, keep_tree=recording
+            seed=args.seed,
+            planner=args.planner,
+            sections=resolved.sections(),
+            progress=bar,
+            keep_tree=recording,
+            simulator=sim,
         )
     finally:
         bar.close()
