@@ -90,9 +90,7 @@ REJECTED = 8  # samples with no free parent
 GOAL_SAMPLES = 9  # goal samples drawn
 FIRST_SOLUTION = 10  # iteration at which the goal was first reached (-1: not yet)
 LIMIT_FITTED = 11  # candidate edges stretched to fit the hard limits
-INDEX_POPS = 12  # queue entries (k-d nodes and states) popped by indexed queries
-INDEX_STATES = 13  # states whose bound an indexed query computed
-N_COUNTERS = 14
+N_COUNTERS = 12
 
 # fp (float parameters)
 FP_R = 0
@@ -106,24 +104,6 @@ CHUNK_DONE = 0
 TREE_FULL = 1
 NEED_SAMPLES = 2
 NEED_SPACE = 3
-
-#: Trees above this many nodes answer neighbour queries through the k-d :class:`Index`
-#: (:func:`nearest_indexed`, sub-linear per query); smaller ones by the linear bound pass
-#: (:func:`lower_bounds`, :func:`nearest`), which is faster there. Both are exact.
-INDEX_MIN_NODES = 512
-
-#: States per k-d leaf [-]: the bound pass over a leaf is cheap next to a box bound.
-INDEX_LEAF = 8
-
-#: The index is rebuilt when more than this fraction of the nodes [-], and more than
-#: INDEX_PENDING_MIN, are pending (scanned one by one): rebuilding costs O(n log n),
-#: so each node pays O(log n / INDEX_PENDING) for it.
-INDEX_PENDING = 1.0 / 16.0
-INDEX_PENDING_MIN = 64
-
-#: Speed [m/s] that weighs velocity against position when the index picks a split axis:
-#: one m/s counts as ``2 sqrt(r) VEL_SCALE_SPEED`` metres (about equal bounds).
-VEL_SCALE_SPEED = 3.0
 
 #: Cap on ``k``, the neighbours per query: the sizes of the candidate lists in
 #: :class:`Scratch` (at ``neighbor_factor = 4`` it binds only past 9 million nodes).
@@ -164,12 +144,9 @@ class Scratch(NamedTuple):
     """Work arrays of one iteration: the top-``k`` candidate lists, an edge buffer, and
     per-node arrays (``cap`` long) for the bound pass, the bucket sort and re-timing."""
 
-    keys: np.ndarray  # float64 (MAX_NEIGHBORS,) edge costs, ascending: candidate parents
+    keys: np.ndarray  # float64 (MAX_NEIGHBORS,) edge costs, ascending
     idx: np.ndarray  # int64 (MAX_NEIGHBORS,) node slots
     taus: np.ndarray  # float64 (MAX_NEIGHBORS,) edge durations
-    keys2: np.ndarray  # the same three for candidate children (rewiring)
-    idx2: np.ndarray
-    taus2: np.ndarray
     cbuf: np.ndarray  # float64 (2, 4) one edge's cubic
     tnew: np.ndarray  # float64 (cap,) shifted arrival times (subtree_free_when_shifted)
     lb: np.ndarray  # float64 (cap,) bounds on c*(node, x)
@@ -198,58 +175,12 @@ def new_scratch(cap: int) -> Scratch:
         keys=np.empty(MAX_NEIGHBORS),
         idx=np.empty(MAX_NEIGHBORS, dtype=np.int64),
         taus=np.empty(MAX_NEIGHBORS),
-        keys2=np.empty(MAX_NEIGHBORS),
-        idx2=np.empty(MAX_NEIGHBORS, dtype=np.int64),
-        taus2=np.empty(MAX_NEIGHBORS),
         cbuf=np.empty((2, 4)),
         tnew=np.empty(cap),
         lb=np.empty(cap),
         lb2=np.empty(cap),
         order=np.empty(cap, dtype=np.int64),
         bucket=np.empty(N_BUCKETS + 2, dtype=np.int64),
-    )
-
-
-class Index(NamedTuple):
-    """A bucketed k-d tree over the tree's node states (x, y, vx, vy), for neighbour
-    queries that touch only nodes near the query in cost (:func:`nearest_indexed`).
-
-    It indexes slots ``0 .. n_indexed - 1`` (nodes never move, and new ones take the next
-    slot, so the rest are the *pending* nodes, scanned directly) and is rebuilt from
-    scratch (:func:`index_build`) when the pending ones exceed :data:`INDEX_PENDING` of
-    the tree. k-d node ``j`` covers ``perm[lo[j]:hi[j]]``; ``left[j]`` and ``right[j]`` are
-    its halves (-1: a leaf of at most :data:`INDEX_LEAF` nodes); ``box[j]`` (8,) bounds its
-    states (``min x, y, vx, vy, max x, y, vx, vy``). ``meta`` (2,) holds ``n_indexed`` and
-    the number of k-d nodes. ``heap_*`` are the best-first queue (3 cap + 8 entries).
-    """
-
-    perm: np.ndarray
-    lo: np.ndarray
-    hi: np.ndarray
-    left: np.ndarray
-    right: np.ndarray
-    box: np.ndarray
-    meta: np.ndarray
-    heap_key: np.ndarray
-    heap_back: np.ndarray
-    heap_fwd: np.ndarray
-    heap_item: np.ndarray
-
-
-def new_index(cap: int) -> Index:
-    m = 3 * cap + 8
-    return Index(
-        perm=np.zeros(cap, dtype=np.int64),
-        lo=np.zeros(cap, dtype=np.int64),
-        hi=np.zeros(cap, dtype=np.int64),
-        left=np.full(cap, -1, dtype=np.int64),
-        right=np.full(cap, -1, dtype=np.int64),
-        box=np.zeros((cap, 8)),
-        meta=np.zeros(2, dtype=np.int64),
-        heap_key=np.empty(m),
-        heap_back=np.empty(m),
-        heap_fwd=np.empty(m),
-        heap_item=np.empty(m, dtype=np.int64),
     )
 
 
@@ -404,7 +335,7 @@ def lower_bounds(xt, n, x, sqrt_r, a_coef, lb_to, lb_from):
 
 
 @njit
-def nearest(tree, scratch, first, n, x, backward, r, k, lb, g, keys, idx, taus):
+def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
     """The ``k`` nodes ``q`` in slots ``first..n-1`` with the smallest ``c*(q, x)``
     (``backward``: candidate parents of ``x``) or ``c*(x, q)`` (candidate children):
     exact k-nearest in the cost metric, given the lower bounds ``lb`` of those costs.
@@ -414,8 +345,9 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g, keys, idx, taus):
     the last bucket takes the rest), and visited bucket by bucket, so nearly in rising
     order of the bound. The exact solve runs only where the bound is below the current
     ``k``-th best, and the walk stops at the first bucket that starts above it. Fills
-    ``keys`` (edge costs, ascending), ``idx``, ``taus`` and returns the count.
+    ``scratch.keys`` (edge costs, ascending), ``idx``, ``taus`` and returns the count.
     """
+    keys = scratch.keys
     order = scratch.order
     bucket = scratch.bucket
     guess = tree.guess
@@ -427,7 +359,7 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g, keys, idx, taus):
         for i in range(first, n):
             if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
                 continue
-            count = _solve_into(tree, i, x, backward, r, k, count, keys, idx, taus)
+            count = _solve_into(tree, scratch, i, x, backward, r, k, count)
     else:
         inv = 1.0 / width
         for b in range(N_BUCKETS + 2):
@@ -452,7 +384,7 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g, keys, idx, taus):
                 i = order[j]
                 if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
                     continue
-                count = _solve_into(tree, i, x, backward, r, k, count, keys, idx, taus)
+                count = _solve_into(tree, scratch, i, x, backward, r, k, count)
             start = bucket[b]
     if count == k:
         guess[g] = keys[k - 1]
@@ -460,7 +392,7 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g, keys, idx, taus):
 
 
 @njit
-def _solve_into(tree, i, x, backward, r, k, count, keys, idx, taus):
+def _solve_into(tree, scratch, i, x, backward, r, k, count):
     """Exact ``c*`` between node ``i`` and ``x`` into the top-``k`` lists."""
     if backward:
         tau, c = solve_pair(tree.xs[i], x, r)
@@ -469,313 +401,7 @@ def _solve_into(tree, i, x, backward, r, k, count, keys, idx, taus):
     tree.counters[SOLVES] += 1
     if tau < MIN_EDGE_DURATION:
         return count
-    return _insert_sorted(keys, idx, taus, count, k, c, i, tau)
-
-
-@njit
-def _select(perm, lo, hi, nth, xs, ax):
-    """Reorder ``perm[lo:hi]`` so that ``perm[nth]`` has the ``nth`` smallest ``xs[:, ax]``
-    and none before it is larger, none after smaller (Hoare's quickselect)."""
-    while hi - lo > 1:
-        pivot = xs[perm[(lo + hi) // 2], ax]
-        i = lo
-        j = hi - 1
-        while i <= j:
-            while xs[perm[i], ax] < pivot:
-                i += 1
-            while xs[perm[j], ax] > pivot:
-                j -= 1
-            if i <= j:
-                t = perm[i]
-                perm[i] = perm[j]
-                perm[j] = t
-                i += 1
-                j -= 1
-        if nth <= j:
-            hi = j + 1
-        elif nth >= i:
-            lo = i
-        else:
-            return
-
-
-@njit
-def index_build(index, xs, n, vel_scale):
-    """Rebuild the k-d tree over slots ``0 .. n - 1``: split at the median of the axis of
-    widest spread (velocities weighted by ``vel_scale`` [m per m/s], their rough cost
-    equivalent) until a node holds at most :data:`INDEX_LEAF` states."""
-    perm = index.perm
-    for i in range(n):
-        perm[i] = i
-    index.lo[0] = 0
-    index.hi[0] = n
-    count = 1
-    j = 0
-    while j < count:  # nodes are appended parent-first, so this is a breadth-first pass
-        lo = index.lo[j]
-        hi = index.hi[j]
-        box = index.box[j]
-        for d in range(4):
-            box[d] = math.inf
-            box[4 + d] = -math.inf
-        for m in range(lo, hi):
-            for d in range(4):
-                v = xs[perm[m], d]
-                if v < box[d]:
-                    box[d] = v
-                if v > box[4 + d]:
-                    box[4 + d] = v
-        index.left[j] = -1
-        index.right[j] = -1
-        if hi - lo > INDEX_LEAF:
-            ax = 0
-            widest = -1.0
-            for d in range(4):
-                spread = (box[4 + d] - box[d]) * (1.0 if d < 2 else vel_scale)
-                if spread > widest:
-                    widest = spread
-                    ax = d
-            mid = (lo + hi) // 2
-            _select(perm, lo, hi, mid, xs, ax)
-            index.left[j] = count
-            index.lo[count] = lo
-            index.hi[count] = mid
-            index.right[j] = count + 1
-            index.lo[count + 1] = mid
-            index.hi[count + 1] = hi
-            count += 2
-        j += 1
-    index.meta[0] = n
-    index.meta[1] = count
-
-
-@njit
-def _gap(lo, hi, value):
-    return lo - value if value < lo else (value - hi if value > hi else 0.0)
-
-
-@njit
-def _along_track_bound(box, x, backward):
-    """Upper bound on ``max(0, v̄·u)`` over the box, with ``v̄ = (v + v_x) / 2`` and ``u``
-    the direction of travel between ``x`` and the box's positions (``backward``: from
-    the box to ``x``).
-
-    The directions from ``x`` to the position rectangle lie in a cone of half-angle
-    ``theta`` about ``u_c`` (towards the rectangle's centre); over it ``max v̄·u`` is
-    ``|v̄|`` if ``v̄`` lies within ``theta`` of the axis, else ``|v̄| cos(phi - theta)``.
-    That is convex in ``v̄``, so its largest value over the velocity box is at a corner.
-    """
-    cx = 0.5 * (box[0] + box[4]) - x[0]
-    cy = 0.5 * (box[1] + box[5]) - x[1]
-    norm = math.sqrt(cx * cx + cy * cy)
-    cos_t = -1.0
-    ux = 0.0
-    uy = 0.0
-    if norm > 0.0:
-        ux = cx / norm
-        uy = cy / norm
-        cos_t = 1.0
-        for corner in range(4):
-            px = (box[0] if (corner & 1) == 0 else box[4]) - x[0]
-            py = (box[1] if (corner & 2) == 0 else box[5]) - x[1]
-            pn = math.sqrt(px * px + py * py)
-            if pn == 0.0:
-                cos_t = -1.0
-                break
-            c = (px * ux + py * uy) / pn
-            if c < cos_t:
-                cos_t = c
-    if backward:
-        ux = -ux
-        uy = -uy
-    sin_t = math.sqrt(max(0.0, 1.0 - cos_t * cos_t))
-    best = 0.0
-    for corner in range(4):
-        vx = 0.5 * ((box[2] if (corner & 1) == 0 else box[6]) + x[2])
-        vy = 0.5 * ((box[3] if (corner & 2) == 0 else box[7]) + x[3])
-        speed = math.sqrt(vx * vx + vy * vy)
-        f = speed  # with cos_t <= 0 (x beside the rectangle) any direction is possible
-        if cos_t > 0.0:
-            along = vx * ux + vy * uy
-            if along < speed * cos_t:
-                f = along * cos_t + abs(vx * uy - vy * ux) * sin_t
-        if f > best:
-            best = f
-    return best
-
-
-@njit
-def box_bound(box, x, sqrt_r, a_coef, backward):
-    """Lower bound on ``c*`` between every state in ``box`` (8,) and ``x`` (``backward``:
-    from the box to ``x``).
-
-    :func:`cost_lower_bound` is increasing in ``D`` and in ``|Δv|`` and decreasing in the
-    along-track speed ``b``, so the box's position gap, velocity gap and
-    :func:`_along_track_bound` bound it (``p`` dropped); the weights ``w`` as there.
-    """
-    gx = _gap(box[0], box[4], x[0])
-    gy = _gap(box[1], box[5], x[1])
-    gvx = _gap(box[2], box[6], x[2])
-    gvy = _gap(box[3], box[7], x[3])
-    s = 2.0 * sqrt_r * math.sqrt(gvx * gvx + gvy * gvy)
-    d2 = gx * gx + gy * gy
-    if d2 == 0.0:
-        return s
-    d = math.sqrt(d2)
-    b = _along_track_bound(box, x, backward)
-    best = s
-    dd = 2.0 * d
-    bw = 4.0 * b
-    v = dd / (bw + math.sqrt(bw * bw + a_coef * 32.0 * d)) + s * 0.8660254037844386
-    best = v if v > best else best
-    bw = 2.0 * b
-    v = dd / (bw + math.sqrt(bw * bw + a_coef * 11.313708498984761 * d)) + s * 0.7071067811865476
-    best = v if v > best else best
-    bw = b * (4.0 / 3.0)
-    v = dd / (bw + math.sqrt(bw * bw + a_coef * 6.158403530885582 * d)) + s * 0.5
-    best = v if v > best else best
-    v = dd / (b + math.sqrt(b * b + a_coef * 4.0 * d))
-    return v if v > best else best
-
-
-@njit
-def _heap_push(index, size, back, fwd, item):
-    """Push ``item`` keyed by ``min(back, fwd)`` (its bounds for the two queries)."""
-    keys = index.heap_key
-    hb = index.heap_back
-    hf = index.heap_fwd
-    items = index.heap_item
-    key = back if back < fwd else fwd
-    j = size
-    while j > 0:
-        parent = (j - 1) >> 1
-        if not keys[parent] > key:
-            break
-        keys[j] = keys[parent]
-        hb[j] = hb[parent]
-        hf[j] = hf[parent]
-        items[j] = items[parent]
-        j = parent
-    keys[j] = key
-    hb[j] = back
-    hf[j] = fwd
-    items[j] = item
-    return size + 1
-
-
-@njit
-def _heap_pop(index, size):
-    """Remove the root of the min-heap of ``size`` entries; returns the new size."""
-    keys = index.heap_key
-    hb = index.heap_back
-    hf = index.heap_fwd
-    items = index.heap_item
-    size -= 1
-    key = keys[size]
-    back = hb[size]
-    fwd = hf[size]
-    item = items[size]
-    j = 0
-    while True:
-        c = 2 * j + 1
-        if c >= size:
-            break
-        if c + 1 < size and keys[c + 1] < keys[c]:
-            c += 1
-        if not keys[c] < key:
-            break
-        keys[j] = keys[c]
-        hb[j] = hb[c]
-        hf[j] = hf[c]
-        items[j] = items[c]
-        j = c
-    keys[j] = key
-    hb[j] = back
-    hf[j] = fwd
-    items[j] = item
-    return size
-
-
-@njit
-def _kth(keys, count, k):
-    return keys[k - 1] if count == k else math.inf
-
-
-@njit
-def nearest_indexed(tree, scratch, index, n, x, r, k, forward):
-    """:func:`nearest` through the k-d :class:`Index`, for both queries of an iteration at
-    once: the ``k`` nearest candidate parents of ``x`` among slots ``0 .. n - 1`` (into
-    ``scratch.keys, idx, taus``; returned first) and, when ``forward``, its ``k`` nearest
-    candidate children among slots ``1 .. n - 1`` (into ``keys2, idx2, taus2``). Exact.
-
-    Best first: a queue holds k-d nodes keyed by :func:`box_bound` and single states
-    keyed by :func:`cost_lower_bound`, each with its bound for both queries. A popped
-    k-d node queues its halves, or its states if a leaf; a popped state is solved
-    exactly for its query, so solves go in rising order of the bound as in
-    :func:`nearest`. Pending (unindexed) nodes are queued as states at the start. It
-    stops when the smallest key is not below either query's current ``k``-th best:
-    every node left then has a bound, and so a cost, at least that large.
-    """
-    xs = tree.xs
-    sqrt_r = math.sqrt(r)
-    a_coef = 3.0 / (32.0 * sqrt_r)
-    kb = scratch.keys
-    kf = scratch.keys2
-    cb = 0
-    cf = 0
-    size = 0
-    inf = math.inf
-    n_indexed = index.meta[0]
-    if n_indexed > 0:
-        bf = box_bound(index.box[0], x, sqrt_r, a_coef, False) if forward else inf
-        size = _heap_push(index, size, box_bound(index.box[0], x, sqrt_r, a_coef, True), bf, 0)
-    tree.counters[INDEX_STATES] += n - n_indexed
-    for i in range(n_indexed, n):
-        lf = cost_lower_bound(x, xs[i], sqrt_r, a_coef) if forward and i >= 1 else inf
-        size = _heap_push(index, size, cost_lower_bound(xs[i], x, sqrt_r, a_coef), inf, -2 * i - 1)
-        if lf < inf:
-            size = _heap_push(index, size, inf, lf, -2 * i - 2)
-    while size > 0:
-        tb = _kth(kb, cb, k) * (1.0 / LB_SLACK)
-        tf = _kth(kf, cf, k) * (1.0 / LB_SLACK) if forward else 0.0
-        if not index.heap_key[0] < max(tb, tf):
-            break
-        back = index.heap_back[0]
-        fwd = index.heap_fwd[0]
-        item = index.heap_item[0]
-        size = _heap_pop(index, size)
-        tree.counters[INDEX_POPS] += 1
-        if item < 0:
-            v = -item - 1
-            i = v >> 1
-            if (v & 1) == 0:
-                if back < tb:
-                    cb = _solve_into(tree, i, x, True, r, k, cb, kb, scratch.idx, scratch.taus)
-            elif fwd < tf:
-                cf = _solve_into(tree, i, x, False, r, k, cf, kf, scratch.idx2, scratch.taus2)
-            continue
-        need_b = back < tb
-        need_f = fwd < tf
-        left = index.left[item]
-        if left < 0:
-            tree.counters[INDEX_STATES] += index.hi[item] - index.lo[item]
-            for m in range(index.lo[item], index.hi[item]):
-                i = index.perm[m]
-                if need_b:
-                    lb = cost_lower_bound(xs[i], x, sqrt_r, a_coef)
-                    if lb < tb:
-                        size = _heap_push(index, size, lb, inf, -2 * i - 1)
-                if need_f and i >= 1:
-                    lb = cost_lower_bound(x, xs[i], sqrt_r, a_coef)
-                    if lb < tf:
-                        size = _heap_push(index, size, inf, lb, -2 * i - 2)
-            continue
-        for c in (left, index.right[item]):
-            bb = box_bound(index.box[c], x, sqrt_r, a_coef, True) if need_b else inf
-            bf = box_bound(index.box[c], x, sqrt_r, a_coef, False) if need_f else inf
-            if bb < tb or bf < tf:
-                size = _heap_push(index, size, bb if bb < tb else inf, bf if bf < tf else inf, c)
-    return cb, cf
+    return _insert_sorted(scratch.keys, scratch.idx, scratch.taus, count, k, c, i, tau)
 
 
 @njit
@@ -963,14 +589,7 @@ def subtree_free_when_shifted(tree, node, t_node, tnew, world):
 
 
 @njit
-def _refresh_index(tree, index, n, r):
-    """Rebuild the k-d index when too many nodes are pending (amortised O(log n) each)."""
-    if n - index.meta[0] > max(INDEX_PENDING_MIN, INDEX_PENDING * n):
-        index_build(index, tree.xs, n, 2.0 * math.sqrt(r) * VEL_SCALE_SPEED)
-
-
-@njit
-def connect_goal(tree, scratch, index, goal_slot, fp, k, world):
+def connect_goal(tree, scratch, goal_slot, fp, k, world):
     """A goal sample ("direct sampling"): give the goal the cheapest free parent among its
     ``k`` nearest nodes if that beats its current cost. Adds no node."""
     r = fp[FP_R]
@@ -978,12 +597,8 @@ def connect_goal(tree, scratch, index, goal_slot, fp, k, world):
     a_coef = 3.0 / (32.0 * sqrt_r)
     n = tree.counters[N_NODES]
     goal = tree.xs[goal_slot]
-    if n > INDEX_MIN_NODES:
-        _refresh_index(tree, index, n, r)
-        count, _ = nearest_indexed(tree, scratch, index, n, goal, r, k, False)
-    else:
-        lower_bounds(tree.xt, n, goal, sqrt_r, a_coef, scratch.lb, scratch.lb2)
-        count = nearest(tree, scratch, 0, n, goal, True, r, k, scratch.lb, 2, scratch.keys, scratch.idx, scratch.taus)
+    lower_bounds(tree.xt, n, goal, sqrt_r, a_coef, scratch.lb, scratch.lb2)
+    count = nearest(tree, scratch, 0, n, goal, True, r, k, scratch.lb, 2)
     j = choose_parent(tree, scratch, goal, count, tree.nf[C, goal_slot], fp, world)
     if j >= 0:
         if tree.ni[PARENT, goal_slot] >= 0:
@@ -994,7 +609,7 @@ def connect_goal(tree, scratch, index, goal_slot, fp, k, world):
 
 
 @njit
-def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
+def insert_state(tree, scratch, x, goal_slot, fp, k, world):
     """One iteration of Algorithm 1 for the state ``x``: choose a parent lazily, add the
     node, rewire its neighbours and the goal through it (lines 5-16).
 
@@ -1014,13 +629,8 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
     sqrt_r = math.sqrt(r)
     a_coef = 3.0 / (32.0 * sqrt_r)
     n = counters[N_NODES]
-    indexed = n > INDEX_MIN_NODES
-    if indexed:
-        _refresh_index(tree, index, n, r)
-        count, count2 = nearest_indexed(tree, scratch, index, n, x, r, k, True)
-    else:
-        lower_bounds(tree.xt, n, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
-        count = nearest(tree, scratch, 0, n, x, True, r, k, scratch.lb, 0, keys, idx, taus)
+    lower_bounds(tree.xt, n, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
+    count = nearest(tree, scratch, 0, n, x, True, r, k, scratch.lb, 0)
     j = choose_parent(tree, scratch, x, count, math.inf, fp, world)
     if j < 0:
         counters[REJECTED] += 1
@@ -1037,12 +647,8 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
     xn = xs[new]
 
     # Rewire (lines 9-14): neighbours q for which going through `new` is cheaper.
-    keys = scratch.keys2
-    idx = scratch.idx2
-    taus = scratch.taus2
-    if not indexed:
-        count2 = nearest(tree, scratch, 1, n, xn, False, r, k, scratch.lb2, 1, keys, idx, taus)
-    for j in range(count2):
+    count = nearest(tree, scratch, 1, n, xn, False, r, k, scratch.lb2, 1)
+    for j in range(count):
         q = idx[j]
         if not nf[C, new] + keys[j] < nf[C, q]:
             continue
@@ -1070,7 +676,7 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
 
 
 @njit
-def grow(tree, scratch, index, world, fp, tree_size, samples, is_goal, seeds, max_iters):
+def grow(tree, scratch, world, fp, tree_size, samples, is_goal, seeds, max_iters):
     """Run up to ``max_iters`` iterations of Algorithm 1's loop (lines 3-16).
 
     Seeds (waypoints of a previous plan) are inserted first, then the pre-drawn
@@ -1105,9 +711,9 @@ def grow(tree, scratch, index, world, fp, tree_size, samples, is_goal, seeds, ma
             goal_sample = is_goal[pos]
         if goal_sample:
             counters[GOAL_SAMPLES] += 1
-            connect_goal(tree, scratch, index, goal_slot, fp, k, world)
+            connect_goal(tree, scratch, goal_slot, fp, k, world)
         else:
-            insert_state(tree, scratch, index, x, goal_slot, fp, k, world)
+            insert_state(tree, scratch, x, goal_slot, fp, k, world)
         counters[ITER] += 1
         if counters[FIRST_SOLUTION] < 0 and tree.ni[PARENT, goal_slot] >= 0:
             counters[FIRST_SOLUTION] = counters[ITER]

@@ -259,11 +259,6 @@ class _Run:
         cap = min(2 * (self.kt.xs.shape[0] - 1), self.config.tree_size) + 1
         self.kt = K.grown_tree(self.kt, cap)
         self.scratch = K.new_scratch(cap)
-        self.index = K.new_index(cap)  # rebuilt at the next query
-
-    def _new_index(self) -> K.Index:
-        """The k-d index over the node states (built by the kernels once needed)."""
-        return K.new_index(self.kt.xs.shape[0])
 
     @property
     def goal_reached(self) -> bool:
@@ -374,7 +369,6 @@ class _Run:
         cfg = self.config
         self.n_seeds = int(seeds.shape[0])
         seeds = np.ascontiguousarray(seeds, dtype=np.float64)
-        self.index = self._new_index()
         samples, is_goal = self._draw(gen)
         cap = cfg.iteration_cap
         if termination is not None and termination.max_iterations is not None:
@@ -394,9 +388,7 @@ class _Run:
             chunk = min(cfg.chunk_iterations, cap - int(c[K.ITER]))
             if cap_term is not None:
                 chunk = min(chunk, cap_term - int(c[K.ITER]))
-            code = K.grow(
-                self.kt, self.scratch, self.index, self.packed, self.fp, cfg.tree_size, samples, is_goal, seeds, chunk
-            )
+            code = K.grow(self.kt, self.scratch, self.packed, self.fp, cfg.tree_size, samples, is_goal, seeds, chunk)
             if code == K.NEED_SAMPLES:
                 samples, is_goal = self._draw(gen)
                 c[K.RAND_POS] = 0
