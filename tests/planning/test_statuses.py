@@ -197,7 +197,6 @@ def test_config_is_frozen_and_keyword_only():
         kp.PlannerConfig(75)
     assert cfg.tree_size == 75 and cfg.goal_bias == 0.1 and cfg.r == 0.5
     assert cfg.iteration_cap == 30 * 75 + 200
-    assert cfg.neighbors(1000) == math.ceil(4.0 * math.log(1001))
 
 
 def test_bad_termination_raises():
@@ -208,3 +207,34 @@ def test_bad_termination_raises():
     with pytest.raises(kp.InvalidInputError, match=r"signal: expected a threading\.Event or a callable"):
         kp.Termination.cancel(3)
     assert repr(kp.Termination.cancel(threading.Event())) == "Termination(cancel)"
+
+
+def test_tree_size_is_capped():
+    """Issue 10: tree_size = 10**10 was accepted and ended in a MemoryError."""
+    from kinoplan.planning.config import MAX_TREE_SIZE
+
+    with pytest.raises(
+        kp.InvalidInputError, match=r"tree_size: expected at most MAX_TREE_SIZE = 10_000_000 .* got 10_000_000_000"
+    ):
+        kp.PlannerConfig(tree_size=10**10)
+    assert kp.PlannerConfig(tree_size=MAX_TREE_SIZE).tree_size == MAX_TREE_SIZE
+
+
+def test_huge_tree_size_allocates_as_the_tree_grows(warm_planner):
+    """Issue 10, L8: with tree_size >= 1e7 the up-front allocation (~2 GB) ate a 50 ms
+    time budget. The arrays now grow with the tree: memory follows the nodes planned."""
+    import tracemalloc
+
+    world = kp.World([kp.MovingCircle((0.0, 0.0), (0.0, 0.5), 0.3)], kp.Field.msl())
+    cfg = kp.PlannerConfig(tree_size=10**7, try_direct=False)
+    tracemalloc.start()
+    try:
+        result = kp.plan(world, [-8, -5, 0, 0], [8, 5, 0, 0], cfg, rng=0, termination=kp.Termination.iterations(1500))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert result.stats.stopped_by == "iterations" and result.tree_size > 1024  # crossed a growth step
+    assert peak < 30e6, f"peak {peak / 1e6:.1f} MB"
+    check_tree(world, result.tree, R, 0.0)
+    assert result
+    check_solution(world, result, [-8, -5, 0, 0], [8, 5, 0, 0], R, 0.0)

@@ -85,12 +85,12 @@ def test_combined_with_or(warm_planner):
     world, start, goal = _world()
     never = threading.Event()
     term = kp.Termination.time(60.0) | kp.Termination.iterations(50) | kp.Termination.cancel(never)
-    assert term.max_iterations == 50 and term.time_budget == 60.0
+    assert term.max_iterations == 50
     t0 = time.perf_counter()
     result = kp.plan(world, start, goal, BIG, rng=4, termination=term)
     assert time.perf_counter() - t0 < 60.0
     assert result.stats.stopped_by == "iterations" and result.stats.iterations == 50
-    assert kp.Termination.never().should_stop(elapsed_s=1e9, iterations=10**9) is False
+    assert kp.Termination.never().reason(elapsed_s=1e9, iterations=10**9) is None
     # The tree size still ends the run when it comes first.
     small = kp.plan(world, start, goal, kp.PlannerConfig(tree_size=20, try_direct=False), rng=4, termination=term)
     assert small.stats.stopped_by == "tree_size" and small.tree_size == 20

@@ -12,11 +12,13 @@ from dataclasses import dataclass
 from .._validation import describe, nonnegative_float, positive_float, positive_int
 from ..errors import InvalidInputError
 
-__all__ = ["PlannerConfig"]
+__all__ = ["MAX_TREE_SIZE", "PlannerConfig"]
 
-#: Karaman & Frazzoli's constant for k-nearest RRT*, ``k(n) = k_RRT log n`` with
-#: ``k_RRT > e (1 + 1/d)``; our state space has ``d = 4`` (position and velocity in 2-D).
-K_RRT_MIN = math.e * (1.0 + 1.0 / 4.0)
+#: Largest ``tree_size`` accepted [nodes]. The tree's arrays take ~200 B per node and
+#: grow with it (a time budget stops growth early without paying for the rest); 10^7
+#: nodes (~2 GB, minutes of planning) is far beyond any real-time use, and larger values
+#: would only end in a MemoryError deep in the planner.
+MAX_TREE_SIZE = 10_000_000
 
 
 def _flag(value, name: str) -> bool:
@@ -45,7 +47,8 @@ class PlannerConfig:
         Target number of nodes in the final tree [-], the start (root) included and the
         goal *not* included: the goal is attached as one extra leaf once reached (see
         :class:`~kinoplan.planning.result.PlanTree`). Growth stops when the tree holds
-        ``tree_size`` nodes. Default 75, the paper's online setting.
+        ``tree_size`` nodes. Default 75, the paper's online setting. At most
+        :data:`MAX_TREE_SIZE`; memory is taken as the tree grows, not up front.
     goal_bias : float
         Probability ``p`` of "direct sampling" [-]: with probability ``p`` the sample is
         the goal itself (paper III-B, after Bruce & Veloso 2002). A goal sample adds no
@@ -113,6 +116,11 @@ class PlannerConfig:
     def __post_init__(self):
         s = object.__setattr__
         s(self, "tree_size", positive_int(self.tree_size, "tree_size"))
+        if self.tree_size > MAX_TREE_SIZE:
+            raise InvalidInputError(
+                f"tree_size: expected at most MAX_TREE_SIZE = {MAX_TREE_SIZE:_} nodes (~200 B each), "
+                f"got {self.tree_size:_}"
+            )
         s(self, "goal_bias", _probability(self.goal_bias, "goal_bias"))
         s(self, "r", positive_float(self.r, "r"))
         s(self, "sample_speed", nonnegative_float(self.sample_speed, "sample_speed"))
@@ -132,7 +140,3 @@ class PlannerConfig:
     def iteration_cap(self) -> int:
         """The effective :attr:`max_iterations`."""
         return self.max_iterations if self.max_iterations is not None else 30 * self.tree_size + 200
-
-    def neighbors(self, n: int) -> int:
-        """``k(n)``: neighbours considered in a tree of ``n`` nodes."""
-        return max(1, math.ceil(self.neighbor_factor * math.log(n + 1)))

@@ -8,7 +8,6 @@ returns the best solution found so far.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -39,10 +38,10 @@ class Termination:
     >>> term = kp.Termination.time(0.02) | kp.Termination.iterations(500) | kp.Termination.cancel(stop)
     >>> term
     Termination(time(0.02 s) | iterations(500) | cancel)
-    >>> term.should_stop(elapsed_s=0.001, iterations=10)
-    False
-    >>> stop.set(); term.should_stop(elapsed_s=0.001, iterations=10)
+    >>> term.reason(elapsed_s=0.001, iterations=10) is None
     True
+    >>> stop.set(); term.reason(elapsed_s=0.001, iterations=10)
+    'cancel'
     """
 
     __slots__ = ("_clauses",)
@@ -110,23 +109,6 @@ class Termination:
         """The smallest iteration clause, or ``None`` (the planner runs exactly up to it)."""
         n = [c.value for c in self._clauses if c.kind == "iterations"]
         return min(n) if n else None
-
-    @property
-    def time_budget(self) -> float:
-        """The smallest time clause [s], ``inf`` when there is none."""
-        t = [c.value for c in self._clauses if c.kind == "time"]
-        return min(t) if t else math.inf
-
-    def should_stop(self, *, elapsed_s: float, iterations: int) -> bool:
-        """Whether any clause holds after ``elapsed_s`` seconds and ``iterations`` iterations."""
-        for c in self._clauses:
-            if c.kind == "time" and elapsed_s >= c.value:
-                return True
-            if c.kind == "iterations" and iterations >= c.value:
-                return True
-            if c.kind == "cancel" and c.value():
-                return True
-        return False
 
     def reason(self, *, elapsed_s: float, iterations: int) -> str | None:
         """The kind of the first clause that holds (``"time"``, ``"iterations"``,
