@@ -14,7 +14,17 @@ from __future__ import annotations
 
 from ._jit import njit
 
-__all__ = ["hermite_axis", "hermite_axis_jit", "hermite_into"]
+__all__ = [
+    "bernstein6",
+    "bernstein6_jit",
+    "hermite_axis",
+    "hermite_axis_jit",
+    "hermite_into",
+    "shift_scale",
+    "shift_scale_jit",
+    "square_add",
+    "square_add_jit",
+]
 
 
 def hermite_axis(p0, v0, p1, v1, tau):
@@ -31,6 +41,50 @@ def hermite_axis(p0, v0, p1, v1, tau):
 
 
 hermite_axis_jit = njit(hermite_axis)
+
+
+def shift_scale(c0, c1, c2, c3, s, h):
+    """Cubic ``c(s + h w)`` in powers of ``w`` (Taylor shift by ``s``, then scale by ``h``)."""
+    d0 = c0 + s * (c1 + s * (c2 + s * c3))
+    d1 = (c1 + s * (2.0 * c2 + 3.0 * s * c3)) * h
+    d2 = (c2 + 3.0 * s * c3) * (h * h)
+    d3 = c3 * (h * h * h)
+    return d0, d1, d2, d3
+
+
+shift_scale_jit = njit(shift_scale)
+
+
+def square_add(q0, q1, q2, q3, q4, q5, q6, d0, d1, d2, d3):
+    """``q + d^2`` in powers of ``w`` for a cubic ``d`` (one axis of a squared distance)."""
+    return (
+        q0 + d0 * d0,
+        q1 + 2.0 * d0 * d1,
+        q2 + (2.0 * d0 * d2 + d1 * d1),
+        q3 + 2.0 * (d0 * d3 + d1 * d2),
+        q4 + (2.0 * d1 * d3 + d2 * d2),
+        q5 + 2.0 * d2 * d3,
+        q6 + d3 * d3,
+    )
+
+
+square_add_jit = njit(square_add)
+
+
+def bernstein6(p0, p1, p2, p3, p4, p5, p6):
+    """Degree-6 Bernstein coefficients on [0, 1] of ``sum p_j w^j`` (7-tuple)."""
+    return (
+        p0,
+        p0 + p1 / 6.0,
+        p0 + p1 / 3.0 + p2 / 15.0,
+        p0 + p1 / 2.0 + p2 / 5.0 + p3 / 20.0,
+        p0 + p1 * (2.0 / 3.0) + p2 * (2.0 / 5.0) + p3 / 5.0 + p4 / 15.0,
+        p0 + p1 * (5.0 / 6.0) + p2 * (2.0 / 3.0) + p3 / 2.0 + p4 / 3.0 + p5 / 6.0,
+        p0 + p1 + p2 + p3 + p4 + p5 + p6,
+    )
+
+
+bernstein6_jit = njit(bernstein6)
 
 
 @njit

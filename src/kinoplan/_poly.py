@@ -24,6 +24,10 @@ __all__ = [
 
 _TWO_PI_3 = 2.0 * np.pi / 3.0
 
+#: Newton steps that polish the fifth quartic candidate (from ``sqrt(-P)``, see
+#: :func:`depressed_quartic_candidates`); Ferrari's four get one each.
+BIQUADRATIC_NEWTON_STEPS = 4
+
 
 def _depressed_cubic_real_roots(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Real roots of ``z^3 + p z + q = 0``, shape (..., 3), sorted descending.
@@ -101,27 +105,38 @@ def largest_real_cubic_root(b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.n
 
 
 def depressed_quartic_candidates(P: np.ndarray, Q: np.ndarray, S: np.ndarray) -> np.ndarray:
-    """Root candidates of ``x^4 + P x^2 + Q x + S = 0`` by Ferrari's method, shape (..., 4).
+    """Root candidates of ``x^4 + P x^2 + Q x + S = 0`` by Ferrari's method, shape (..., 5).
 
     Write the quartic as ``(x^2 + y)^2 = (w x - h)^2`` with ``w = sqrt(2y - P)`` and
     ``h = sign(Q) sqrt(y^2 - S)``, where ``y`` is the largest root of the resolvent cubic
     ``y^3 - (P/2) y^2 - S y + (P S / 2 - Q^2 / 8) = 0`` (it satisfies ``2y >= P``).
     Taking ``h`` from ``y^2 - S`` rather than ``Q / (2w)`` keeps the biquadratic case
     ``Q = 0`` (where ``w`` may vanish) exact. Every real root is among the candidates;
-    each candidate is polished by one Newton step on the quartic.
+    each of them is polished by one Newton step on the quartic.
+
+    The fifth candidate, :data:`BIQUADRATIC_NEWTON_STEPS` Newton steps from ``sqrt(-P)``
+    (the root of the biquadratic limit ``Q, S -> 0``), catches what the closed form loses
+    when the resolvent's root is ill-conditioned there (nearly equal moving states:
+    ``Q`` and ``S`` tiny, the roots near 0 and ``±sqrt(-P)``; the closed form was then off
+    by up to 1e-2 and the minimum cost by up to 40 %).
     """
     y = largest_real_cubic_root(-P / 2.0, -S, P * S / 2.0 - Q * Q / 8.0)
     w = np.sqrt(np.maximum(2.0 * y - P, 0.0))
     h = np.where(Q < 0.0, -1.0, 1.0) * np.sqrt(np.maximum(y * y - S, 0.0))
     d1 = np.sqrt(np.maximum(w * w - 4.0 * (y + h), 0.0))  # x^2 - w x + (y + h) = 0
     d2 = np.sqrt(np.maximum(w * w - 4.0 * (y - h), 0.0))  # x^2 + w x + (y - h) = 0
-    x = np.stack([(w + d1) / 2.0, (w - d1) / 2.0, (-w + d2) / 2.0, (-w - d2) / 2.0], axis=-1)
+    x = np.stack(
+        [(w + d1) / 2.0, (w - d1) / 2.0, (-w + d2) / 2.0, (-w - d2) / 2.0, np.sqrt(np.maximum(-P, 0.0))], axis=-1
+    )
     P4, Q4, S4 = P[..., None], Q[..., None], S[..., None]
-    x2 = x * x
-    f = (x2 + P4) * x2 + Q4 * x + S4
-    df = (4.0 * x2 + 2.0 * P4) * x + Q4
-    ok = df != 0.0
-    return np.where(ok, x - f / np.where(ok, df, 1.0), x)
+    steps = np.array([1, 1, 1, 1, BIQUADRATIC_NEWTON_STEPS])
+    for step in range(BIQUADRATIC_NEWTON_STEPS):
+        x2 = x * x
+        f = (x2 + P4) * x2 + Q4 * x + S4
+        df = (4.0 * x2 + 2.0 * P4) * x + Q4
+        ok = (df != 0.0) & (step < steps)
+        x = np.where(ok, x - f / np.where(ok, df, 1.0), x)
+    return x
 
 
 @njit
@@ -149,19 +164,20 @@ def largest_cubic_root_scalar(b, c, d):
 
 
 @njit
-def _polish_quartic(x, P, Q, S):
-    x2 = x * x
-    f = (x2 + P) * x2 + Q * x + S
-    df = (4.0 * x2 + 2.0 * P) * x + Q
-    if df != 0.0:
-        x -= f / df
+def _polish_quartic(x, P, Q, S, steps):
+    for _ in range(steps):
+        x2 = x * x
+        f = (x2 + P) * x2 + Q * x + S
+        df = (4.0 * x2 + 2.0 * P) * x + Q
+        if df != 0.0:
+            x -= f / df
     return x
 
 
 @njit
 def depressed_quartic_candidates_scalar(P, Q, S):
     """:func:`depressed_quartic_candidates` for one quartic ``x^4 + P x^2 + Q x + S``
-    (compiled): the four candidates, each polished by one Newton step."""
+    (compiled): the five candidates, each polished by Newton steps."""
     y = largest_cubic_root_scalar(-P / 2.0, -S, P * S / 2.0 - Q * Q / 8.0)
     w = math.sqrt(max(2.0 * y - P, 0.0))
     h = math.sqrt(max(y * y - S, 0.0))
@@ -170,8 +186,9 @@ def depressed_quartic_candidates_scalar(P, Q, S):
     d1 = math.sqrt(max(w * w - 4.0 * (y + h), 0.0))
     d2 = math.sqrt(max(w * w - 4.0 * (y - h), 0.0))
     return (
-        _polish_quartic((w + d1) / 2.0, P, Q, S),
-        _polish_quartic((w - d1) / 2.0, P, Q, S),
-        _polish_quartic((-w + d2) / 2.0, P, Q, S),
-        _polish_quartic((-w - d2) / 2.0, P, Q, S),
+        _polish_quartic((w + d1) / 2.0, P, Q, S, 1),
+        _polish_quartic((w - d1) / 2.0, P, Q, S, 1),
+        _polish_quartic((-w + d2) / 2.0, P, Q, S, 1),
+        _polish_quartic((-w - d2) / 2.0, P, Q, S, 1),
+        _polish_quartic(math.sqrt(max(-P, 0.0)), P, Q, S, BIQUADRATIC_NEWTON_STEPS),
     )

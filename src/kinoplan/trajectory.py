@@ -19,6 +19,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ._cubic import hermite_axis
 from ._validation import as_array, as_states, finite_float, nonnegative_float
 from .errors import InvalidInputError
 
@@ -42,10 +43,9 @@ def hermite_coeffs(x0: np.ndarray, x1: np.ndarray, tau: np.ndarray) -> np.ndarra
     out = np.zeros(shape + (4,))
     out[..., 0] = p0
     out[..., 1] = v0
-    safe = np.where(tau > 0.0, tau, 1.0)
-    dp = p1 - p0
-    out[..., 2] = np.where(tau > 0.0, (3.0 * dp - (2.0 * v0 + v1) * safe) / safe**2, 0.0)
-    out[..., 3] = np.where(tau > 0.0, (-2.0 * dp + (v0 + v1) * safe) / safe**3, 0.0)
+    c2, c3 = hermite_axis(p0, v0, p1, v1, np.where(tau > 0.0, tau, 1.0))  # the kernels' leaf
+    out[..., 2] = np.where(tau > 0.0, c2, 0.0)
+    out[..., 3] = np.where(tau > 0.0, c3, 0.0)
     return out
 
 

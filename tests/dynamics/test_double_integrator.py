@@ -211,3 +211,45 @@ def test_bad_states(x0, x1, match):
 
 def test_invalid_input_error_is_value_error():
     assert issubclass(kp.InvalidInputError, ValueError)
+
+
+def _parity_pairs(rng, n):
+    """Random, discrete {-1, 0, 1} and near-degenerate (almost equal, almost at rest,
+    huge and tiny) pairs of states."""
+    x0 = rng.normal(0.0, 3.0, (n, 4))
+    x1 = rng.normal(0.0, 3.0, (n, 4))
+    kind = rng.integers(0, 6, n)
+    disc = kind == 1
+    x0[disc] = rng.integers(-1, 2, (disc.sum(), 4))
+    x1[disc] = rng.integers(-1, 2, (disc.sum(), 4))
+    near = kind == 2
+    x1[near] = x0[near] + rng.normal(0.0, 1e-7, (near.sum(), 4))
+    rest = kind == 3
+    x0[rest, 2:] = rng.normal(0.0, 1e-9, (rest.sum(), 2))
+    x1[rest, 2:] = 0.0
+    scale = kind == 4
+    x1[scale] = x0[scale] * rng.choice([1e-6, 1e3], (scale.sum(), 1))
+    same_pos = kind == 5
+    x1[same_pos, :2] = x0[same_pos, :2]
+    return x0, x1
+
+
+@pytest.mark.parametrize("r", [0.02, 0.5, 2.0])
+def test_solve_pair_matches_solve_tau_on_thousands_of_pairs(r):
+    """The compiled one-pair solver and the vectorised one are the same maths: they agree
+    on 4000 pairs per r, discrete and near-degenerate ones included. (This found a pair of
+    nearly equal moving states where Ferrari's closed form was ill-conditioned and both
+    paths, in different cases, returned a non-optimal tau*: costs up to 40 % too high.
+    A fifth candidate, Newton from the biquadratic root sqrt(-P), fixed it.)"""
+    rng = np.random.default_rng(int(r * 100))
+    x0, x1 = _parity_pairs(rng, 4000)
+    tau, cost = solve_tau(x0, x1, r)
+    assert np.all(np.isfinite(tau)) and np.all(np.isfinite(cost))
+    for k in range(x0.shape[0]):
+        tj, cj = solve_pair(x0[k], x1[k], r)
+        assert cj == pytest.approx(float(cost[k]), rel=1e-11, abs=1e-14), k
+        # tau* can be a nearly double root (a minimum about to merge with an inflection):
+        # conditioned like sqrt(eps) there, where the cost is flat.
+        assert tj == pytest.approx(float(tau[k]), rel=1e-6, abs=1e-12), k
+    costs = np.array([solve_pair(a, b, r)[1] for a, b in zip(x0, x1)])
+    assert np.mean(np.abs(costs - cost) <= 1e-12 * cost) > 0.99  # and to rounding nearly always

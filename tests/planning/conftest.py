@@ -106,8 +106,11 @@ def check_tree(
     else:
         model = kp.DoubleIntegrator(r, max_speed=max_speed, max_accel=max_accel)
         tau, cost = model.fit(tree.states[par], tree.states[1:])
-    np.testing.assert_allclose(tree.edge_durations[1:], tau, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(tree.edge_costs[1:], cost, rtol=1e-9, atol=1e-12)
+    # A fitted duration is found to a tolerance on the limit (FIT_TOL), not on tau: from
+    # tau* rounded differently (compiled and array solvers) it can differ by ~1e-8.
+    rtol = 1e-9 if math.isinf(max_speed) and math.isinf(max_accel) else 1e-7
+    np.testing.assert_allclose(tree.edge_durations[1:], tau, rtol=rtol, atol=1e-12)
+    np.testing.assert_allclose(tree.edge_costs[1:], cost, rtol=rtol, atol=1e-12)
     for i in order[1:]:
         p = tree.parents[i]
         t[i] = t[p] + tree.edge_durations[i]

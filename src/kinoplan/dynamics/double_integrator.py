@@ -36,6 +36,11 @@ from ..errors import InvalidInputError
 from ..trajectory import Trajectory, hermite_coeffs
 from .limits import edge_max_control, edge_max_speed, fit_durations
 
+#: Relative margin [-] by which the fifth quartic candidate (Newton from the biquadratic
+#: root) must beat Ferrari's best to be taken: only where the closed form failed, so
+#: that elsewhere both solvers keep returning the same root to rounding.
+FIFTH_MARGIN = 1e-12
+
 __all__ = ["DoubleIntegrator", "cost_at", "cost_at_pair", "solve_pair", "solve_tau"]
 
 
@@ -73,9 +78,10 @@ def solve_tau(x0: np.ndarray, x1: np.ndarray, r: float) -> tuple[np.ndarray, np.
     ``c(tau)`` itself grows without bound as ``tau -> 0+``). Never NaN for finite input.
     """
     (_, _, v0x, v0y, v1x, v1y), a, b, q = _invariants(x0, x1)
-    cand = depressed_quartic_candidates(-4.0 * r * q, 24.0 * r * b, -36.0 * r * a)
-    # Rank the candidates with the expanded form (cheap; its cancellation cannot change
-    # which root is best by more than rounding), then evaluate the winner in e-form.
+    five = depressed_quartic_candidates(-4.0 * r * q, 24.0 * r * b, -36.0 * r * a)
+    cand = five[..., :4]
+    # Rank Ferrari's candidates with the expanded form (cheap; its cancellation cannot
+    # change which root is best by more than rounding), then evaluate the winner in e-form.
     inv = 1.0 / np.where(cand > 0.0, cand, 1.0)
     ranked = cand + r * inv * (4.0 * q[..., None] + inv * (-12.0 * b[..., None] + inv * 12.0 * a[..., None]))
     ranked = np.where(cand > 0.0, ranked, np.inf)
@@ -84,7 +90,11 @@ def solve_tau(x0: np.ndarray, x1: np.ndarray, r: float) -> tuple[np.ndarray, np.
     # Equal states need no motion: tau* = 0, even when moving (c has no minimum at 0+).
     zero = (a == 0.0) & (v0x == v1x) & (v0y == v1y)
     tau = np.where(zero, 0.0, tau)
-    return tau, cost_at(x0, x1, tau, r)
+    cost = cost_at(x0, x1, tau, r)
+    # The fifth candidate (see depressed_quartic_candidates) wins only by more than rounding.
+    cost5 = cost_at(x0, x1, five[..., 4], r)
+    better = ~zero & (cost5 < cost * (1.0 - FIFTH_MARGIN))
+    return np.where(better, five[..., 4], tau), np.where(better, cost5, cost)
 
 
 # ----------------------------------------------------------------------------------------
@@ -129,11 +139,15 @@ def solve_pair(x0, x1, r):
     S = -36.0 * r * a
     best_tau = 0.0
     best_cost = math.inf
-    for x in depressed_quartic_candidates_scalar(P, Q, S):
+    x0_, x1_, x2_, x3_, x4_ = depressed_quartic_candidates_scalar(P, Q, S)
+    for x in (x0_, x1_, x2_, x3_):
         c = _cost_at_scalar(dpx, dpy, v0x, v0y, v1x, v1y, x, r)
         if c < best_cost:
             best_cost = c
             best_tau = x
+    c = _cost_at_scalar(dpx, dpy, v0x, v0y, v1x, v1y, x4_, r)
+    if c < best_cost * (1.0 - FIFTH_MARGIN):
+        return x4_, c
     return best_tau, best_cost
 
 

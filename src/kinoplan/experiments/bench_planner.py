@@ -98,6 +98,72 @@ def _first_plan_seconds(cold: bool, mode: str = "1") -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
+def _edge_check_us(repeats: int = 5) -> dict:
+    """Edge-check cost [us per edge] in compiled loops: through the planner's record
+    signature, and the collision kernel's positional loop (``edges_first_contact``)."""
+    import time
+
+    import kinoplan as kp
+    from kinoplan._jit import njit
+    from kinoplan.planning import _kernels as K
+    from kinoplan.world.collision import PackedWorld, edges_first_contact
+
+    world, _, _ = scenario(0)
+    rng = np.random.default_rng(0)
+    n = 4000
+    x0 = np.column_stack([rng.uniform(-9, 9, n), rng.uniform(-6, 6, n), rng.uniform(-2, 2, (n, 2))])
+    x1 = np.column_stack([rng.uniform(-9, 9, n), rng.uniform(-6, 6, n), rng.uniform(-2, 2, (n, 2))])
+    tau, _ = kp.DoubleIntegrator(0.5).solve(x0, x1)
+    from kinoplan.trajectory import hermite_coeffs
+
+    coeffs = np.ascontiguousarray(hermite_coeffs(x0, x1, tau))
+    t_start = rng.uniform(0.0, 3.0, n)
+    packed = PackedWorld(*(np.ascontiguousarray(a) for a in world.packed()))
+    for a in packed:
+        a.setflags(write=False)
+    counters = np.zeros(K.N_COUNTERS, dtype=np.int64)
+    check_edge = K.check_edge
+
+    @njit(cache=False)
+    def loop(coeffs, t_start, durations, counters, world):
+        # The planner's edge check, world as a record, in a compiled loop as the planner calls it.
+        free = 0
+        for k in range(coeffs.shape[0]):
+            if check_edge(coeffs[k], t_start[k], durations[k], counters, world):
+                free += 1
+        return free
+
+    loop(coeffs[:2], t_start[:2], tau[:2], counters, packed)
+    edges_first_contact(coeffs[:2], t_start[:2], tau[:2], *packed)
+    best_rec = best_pos = math.inf
+    for _ in range(repeats):  # interleaved, fastest of each: a shared machine steals time
+        t = time.perf_counter()
+        loop(coeffs, t_start, tau, counters, packed)
+        best_rec = min(best_rec, time.perf_counter() - t)
+        t = time.perf_counter()
+        edges_first_contact(coeffs, t_start, tau, *packed)
+        best_pos = min(best_pos, time.perf_counter() - t)
+    return {"records_us": 1e6 * best_rec / n, "positional_us": 1e6 * best_pos / n, "edges": n}
+
+
+def _scaling(sizes, runs: int, bar) -> list:
+    """Plan time per tree size (p = 0.1, no direct edge), fastest of two for small trees."""
+    import kinoplan as kp
+
+    rows = []
+    base = kp.PlannerConfig(try_direct=False)
+    for n in sizes:
+        ms = []
+        for seed in range(runs):
+            cfg = dataclasses.replace(base, tree_size=n)
+            reps = 2 if n <= 1000 else 1
+            ms.append(min(_plan(1000 + seed, cfg).stats.compute_time_ms for _ in range(reps)))
+            bar.update()
+        median = float(np.median(ms))
+        rows.append({"tree_size": n, "time_ms_median": median, "us_per_node": 1e3 * median / n})
+    return rows
+
+
 def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
     """Run the planner benchmark, write figures (PNG) and numbers (JSON), print a table.
 
@@ -138,7 +204,9 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
     _plan(0, dataclasses.replace(base, tree_size=20))  # compile / load before timing,
     _plan(0, kp.PlannerConfig(tree_size=20))  # including the direct-edge entry point
 
+    scaling_sizes, scaling_runs = ([75, 300], 1) if quick else ([75, 1000, 3000, 10000], 3)
     total = len(sizes) * len(biases) * runs * repeats + 2 * len(box_sizes) * box_runs + 6 * replan_runs
+    total += len(scaling_sizes) * scaling_runs
     bar = tqdm(total=total, desc="bench planner", disable=not progress, unit="plan")
     growth = {}
     for p in biases:
@@ -218,7 +286,9 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
             cost.append(res.cost)
         effects["reuse_previous"][str(flag)] = _summary(ms, cost)
     effects["reuse_previous"]["remainder_cost_median"] = float(np.median(remainders)) if remainders else None
+    scaling = _scaling(scaling_sizes, scaling_runs, bar)
     bar.close()
+    edge_check = _edge_check_us(repeats=2 if quick else 5)
 
     first_plan = {}
     if not quick:
@@ -242,6 +312,8 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
         "growth": growth,
         "box": box,
         "effects": effects,
+        "scaling": scaling,
+        "edge_check": edge_check,
         "first_plan": first_plan,
         "paper_cpp": {
             "time_s": {"75": 0.042, "200": 0.29, "500": 1.8, "1000": 7.3},
@@ -278,6 +350,16 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
     plt.close(fig)
 
     _print_table(growth, box, effects, first_plan)
+    print("\nscaling (p = 0.1, median of runs): nodes, ms, us per node")
+    for row in scaling:
+        print(f"{row['tree_size']:>6} {row['time_ms_median']:10.2f} {row['us_per_node']:8.1f}")
+    by_size = {row["tree_size"]: row["us_per_node"] for row in scaling}
+    if 1000 in by_size and 10000 in by_size:
+        print(f"time per node 1000 -> 10000 nodes: x{by_size[10000] / by_size[1000]:.2f}")
+    print(
+        f"edge check, compiled loop: {edge_check['records_us']:.3f} us/edge through the planner's records, "
+        f"{edge_check['positional_us']:.3f} us/edge positional (collision kernel)"
+    )
     return data
 
 

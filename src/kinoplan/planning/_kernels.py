@@ -424,7 +424,11 @@ def fit_edge(x0, x1, tau, cost, fp, cbuf, counters):
     return fitted, cost_at_pair(x0, x1, fitted, fp[FP_R])
 
 
-@njit
+# Inlined: a record passed through a call costs a reference-count update per array (16
+# atomic operations for the 8 world arrays, ~0.2 us per edge check, what made an earlier
+# record attempt slower than positional arrays); inlined, the fields go straight to
+# edge_first_contact as positional arrays.
+@njit(inline="always")
 def edge_is_free(c, t_start, tau, counters, world):
     """The exact first-contact check of one edge at its real times against ``world`` (a
     :class:`~kinoplan.world.collision.PackedWorld`); the limits hold by construction,
@@ -723,7 +727,7 @@ def grow(tree, scratch, world, fp, tree_size, samples, is_goal, seeds, max_iters
     return CHUNK_DONE
 
 
-@njit
+@njit(inline="always")
 def check_edge(c, t_start, tau, counters, world):
     """:func:`edge_is_free` as an entry point for the driver (direct edge, start check)."""
     return edge_is_free(c, t_start, tau, counters, world)

@@ -76,6 +76,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._cubic import bernstein6, bernstein6_jit, shift_scale, shift_scale_jit, square_add, square_add_jit
 from .._jit import njit
 
 __all__ = [
@@ -132,26 +133,22 @@ class PackedWorld(NamedTuple):
 # ---------------------------------------------------------------------------------------
 
 
-@njit
-def _shift_scale(c0, c1, c2, c3, s, h):
-    """Cubic ``c(s + h w)`` in powers of ``w`` (Taylor shift by ``s``, then scale by ``h``)."""
-    d0 = c0 + s * (c1 + s * (c2 + s * c3))
-    d1 = (c1 + s * (2.0 * c2 + 3.0 * s * c3)) * h
-    d2 = (c2 + 3.0 * s * c3) * (h * h)
-    d3 = c3 * (h * h * h)
-    return d0, d1, d2, d3
+# The arithmetic leaves (shift-scale of a cubic, squared distance, power to Bernstein)
+# live in kinoplan._cubic, written once for this scalar kernel and the numpy path below.
+_shift_scale = shift_scale_jit
 
 
 @njit
 def _store_bernstein(p0, p1, p2, p3, p4, p5, p6, buf):
     """Write the degree-6 Bernstein coefficients of ``sum p_j w^j`` to ``buf[0, 2:9]``."""
-    buf[0, 2] = p0
-    buf[0, 3] = p0 + p1 / 6.0
-    buf[0, 4] = p0 + p1 / 3.0 + p2 / 15.0
-    buf[0, 5] = p0 + p1 / 2.0 + p2 / 5.0 + p3 / 20.0
-    buf[0, 6] = p0 + p1 * (2.0 / 3.0) + p2 * (2.0 / 5.0) + p3 / 5.0 + p4 / 15.0
-    buf[0, 7] = p0 + p1 * (5.0 / 6.0) + p2 * (2.0 / 3.0) + p3 / 2.0 + p4 / 3.0 + p5 / 6.0
-    buf[0, 8] = p0 + p1 + p2 + p3 + p4 + p5 + p6
+    b0, b1, b2, b3, b4, b5, b6 = bernstein6_jit(p0, p1, p2, p3, p4, p5, p6)
+    buf[0, 2] = b0
+    buf[0, 3] = b1
+    buf[0, 4] = b2
+    buf[0, 5] = b3
+    buf[0, 6] = b4
+    buf[0, 7] = b5
+    buf[0, 8] = b6
 
 
 @njit
@@ -355,17 +352,7 @@ def edge_first_contact(
             o0, o1, o2, o3 = _shift_scale(
                 piece_coeffs[j, ax, 0], piece_coeffs[j, ax, 1], piece_coeffs[j, ax, 2], piece_coeffs[j, ax, 3], s_o, h
             )
-            d0 = r0 - o0
-            d1 = r1 - o1
-            d2 = r2 - o2
-            d3 = r3 - o3
-            p0 += d0 * d0
-            p1 += 2.0 * d0 * d1
-            p2 += 2.0 * d0 * d2 + d1 * d1
-            p3 += 2.0 * (d0 * d3 + d1 * d2)
-            p4 += 2.0 * d1 * d3 + d2 * d2
-            p5 += 2.0 * d2 * d3
-            p6 += d3 * d3
+            p0, p1, p2, p3, p4, p5, p6 = square_add_jit(p0, p1, p2, p3, p4, p5, p6, r0 - o0, r1 - o1, r2 - o2, r3 - o3)
         rad0 = piece_radius[j] + piece_growth[j] * s_o
         rad1 = piece_growth[j] * h
         _store_bernstein(p0 - rad0 * rad0, p1 - 2.0 * rad0 * rad1, p2 - rad1 * rad1, p3, p4, p5, p6, buf)
@@ -419,28 +406,12 @@ def edges_first_contact(
 # ---------------------------------------------------------------------------------------
 
 
-def _shift_scale_rows(c0, c1, c2, c3, s, h):
-    """Vectorised :func:`_shift_scale` (same operations, arrays in, tuple of arrays out)."""
-    return (
-        c0 + s * (c1 + s * (c2 + s * c3)),
-        (c1 + s * (2.0 * c2 + 3.0 * s * c3)) * h,
-        (c2 + 3.0 * s * c3) * (h * h),
-        c3 * (h * h * h),
-    )
+_shift_scale_rows = shift_scale  # the same leaf, on arrays
 
 
 def _bernstein_rows(p0, p1, p2, p3, p4, p5, p6) -> np.ndarray:
     """Vectorised :func:`_store_bernstein`: power rows -> Bernstein coefficients (7, N)."""
-    n = np.shape(p0)[0]
-    out = np.empty((DEGREE + 1, n))
-    out[0] = p0
-    out[1] = p0 + p1 / 6.0
-    out[2] = p0 + p1 / 3.0 + p2 / 15.0
-    out[3] = p0 + p1 / 2.0 + p2 / 5.0 + p3 / 20.0
-    out[4] = p0 + p1 * (2.0 / 3.0) + p2 * (2.0 / 5.0) + p3 / 5.0 + p4 / 15.0
-    out[5] = p0 + p1 * (5.0 / 6.0) + p2 * (2.0 / 3.0) + p3 / 2.0 + p4 / 3.0 + p5 / 6.0
-    out[6] = p0 + p1 + p2 + p3 + p4 + p5 + p6
-    return out
+    return np.stack(bernstein6(p0, p1, p2, p3, p4, p5, p6))
 
 
 def pair_polynomials(
@@ -479,17 +450,7 @@ def pair_polynomials(
     for ax in range(2):
         r0, r1, r2, r3 = _shift_scale_rows(rc[ax, 0], rc[ax, 1], rc[ax, 2], rc[ax, 3], s_r, h)
         o0, o1, o2, o3 = _shift_scale_rows(oc[ax, 0], oc[ax, 1], oc[ax, 2], oc[ax, 3], s_o, h)
-        d0 = r0 - o0
-        d1 = r1 - o1
-        d2 = r2 - o2
-        d3 = r3 - o3
-        q[0] += d0 * d0
-        q[1] += 2.0 * d0 * d1
-        q[2] += 2.0 * d0 * d2 + d1 * d1
-        q[3] += 2.0 * (d0 * d3 + d1 * d2)
-        q[4] += 2.0 * d1 * d3 + d2 * d2
-        q[5] += 2.0 * d2 * d3
-        q[6] += d3 * d3
+        q[:] = square_add(*q, r0 - o0, r1 - o1, r2 - o2, r3 - o3)
     rad0 = packed.piece_radius[j] + packed.piece_growth[j] * s_o
     rad1 = packed.piece_growth[j] * h
     return e, j, a, h, q, rad0, rad1
