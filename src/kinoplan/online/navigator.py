@@ -230,6 +230,33 @@ def cruise_seeds(start: np.ndarray, goal: np.ndarray, max_speed: float, max_acce
     return np.array(rows).reshape(-1, 4)
 
 
+def corridor_seeds(
+    start: np.ndarray, goal: np.ndarray, speed: float, offsets=(-1.5, -0.75, 0.75, 1.5), fractions=(0.2, 0.4, 0.6, 0.8)
+) -> np.ndarray:
+    """States beside the straight line to the goal, moving along it at ``speed``: a
+    lattice at ``fractions`` of the way and lateral ``offsets`` [m].
+
+    A sampling heuristic (the paper's future work): in traffic the best route is nearly
+    always a swerve off the straight line at speed, which uniform samples over the whole
+    field rarely hit with a small tree. Offered as seeds, each gets its best free parent
+    like any sample, and the planner keeps only those that pay.
+    """
+    d_vec = goal[:2] - start[:2]
+    d = float(np.hypot(*d_vec))
+    if d < 1.0 or not math.isfinite(speed):
+        return np.zeros((0, 4))
+    u = d_vec / d
+    n = np.array([-u[1], u[0]])
+    rows = []
+    for f in fractions:
+        # Slower near the ends, where the robot accelerates and brakes.
+        v = min(speed, math.sqrt(max(2.0 * 2.5 * min(f, 1.0 - f) * d, 0.0)))
+        for off in offsets:
+            p = start[:2] + f * d_vec + off * n
+            rows.append([p[0], p[1], v * u[0], v * u[1]])
+    return np.array(rows)
+
+
 class Navigator:
     """Observations in, body-frame commands out: the online planner-and-tracker as one object.
 
@@ -260,8 +287,9 @@ class Navigator:
     >>> import numpy as np, kinoplan as kp
     >>> with kp.Navigator(rng=0) as nav:
     ...     nav.set_goal([2.0, 0.0, 0.0])
-    ...     cmd = nav.update(0.0, pose=[0.0, 0.0, 0.0], velocity=[0.0, 0.0, 0.0],
-    ...                      obstacles=np.array([[1.0, 3.0, 0.0, -0.5, 0.25]]))
+    ...     for k in range(6):   # the first plan takes effect plan_latency (50 ms) later
+    ...         cmd = nav.update(k / 60, pose=[0.0, 0.0, 0.0], velocity=[0.0, 0.0, 0.0],
+    ...                          obstacles=np.array([[1.0, 3.0, 0.0, -0.5, 0.25]]))
     >>> cmd.status, cmd.body.shape
     (<NavStatus.DRIVING: 'driving'>, (3,))
     """
@@ -328,6 +356,7 @@ class Navigator:
         self._arrived = False
         self._rows = np.zeros((0, 5))
         self._pursuers = np.zeros(0, dtype=bool)
+        self._accels = self._top = None
         self._latencies: list[float] = []  # wall clock: request-to-reply [s], caller's clock
         self.last_plan: PlanRecord | None = None
         #: The newest plan cycles (bounded, so an hour of driving keeps memory flat).
@@ -392,6 +421,15 @@ class Navigator:
         return None if self._goal is None else self._goal.copy()
 
     @property
+    def planner_name(self) -> str:
+        return getattr(self._planner, "name", type(self._planner).__name__)
+
+    @property
+    def worker_ready(self) -> bool:
+        """Whether the wall-clock worker can take a request now (always True on the sim clock)."""
+        return self._worker is None or self._worker.ready
+
+    @property
     def worker_restarts(self) -> int:
         return 0 if self._worker is None else int(self._worker.restarts)
 
@@ -453,6 +491,10 @@ class Navigator:
         self._pursuers = (
             self._obs.pursuing(ids) if self.config.prediction == "pursuit" else np.zeros(len(ids), dtype=bool)
         )
+        if self.config.prediction == "pursuit":  # the runtime's own model: pursuit, turning, constant velocity
+            self._accels, self._top = self._obs.accelerations(ids), self._obs.top_speeds(ids)
+        else:
+            self._accels = self._top = None
         dt = self.config.control_dt if self._t_prev is None else t - self._t_prev
         self._t_prev = t
         state = np.array([pose[0], pose[1], velocity[0], velocity[1]])
@@ -573,6 +615,8 @@ class Navigator:
             target=target,
             t0=t,
             horizon=max(3.0, self.config.horizon_check + 1.0),
+            accelerations=self._accels,
+            top_speeds=self._top,
         )
 
     def _planning_world(self, world_bare: World) -> World:
@@ -618,6 +662,9 @@ class Navigator:
         goal_state = np.array([self._goal[0], self._goal[1], 0.0, 0.0])
         vmax, amax = self._planner_limits()
         seeds = cruise_seeds(start, goal_state, vmax, amax) if cfg.cruise_seeds else None
+        if cfg.corridor_seeds and math.isfinite(vmax):
+            corridor = corridor_seeds(start, goal_state, vmax)
+            seeds = corridor if seeds is None else np.concatenate([seeds, corridor])
         previous = None
         if self._reference is not None and self._reference.translation.duration > 0.0:
             previous = self._reference.translation.shifted(-t)
@@ -665,6 +712,18 @@ class Navigator:
         if not reply.solved and reply.status == "NO_SOLUTION" and cfg.retry_effort != 1.0:
             again = self._ask(replace(request, effort=cfg.retry_effort))
             reply = replace(again, compute_ms=again.compute_ms + reply.compute_ms)
+        if (
+            not reply.solved
+            and reply.status == "NO_SOLUTION"
+            and cfg.evasion
+            and request.world is not flight.world_bare
+        ):
+            # Boxed in by the margins and growth: a plan against the bare prediction still
+            # beats a blind swerve (it is checked against every robot where it will be).
+            bare = inflate(flight.world_bare, 0.5 * cfg.safety_margin, 0.0, 0.0)
+            again = self._ask(replace(request, world=bare))
+            if again.solved:
+                reply = replace(again, status=f"BARE:{again.status}", compute_ms=again.compute_ms + reply.compute_ms)
         if not reply.solved and reply.status in ("INVALID_START", "INVALID_GOAL"):
             again = self._ask(replace(request, world=flight.world_bare))
             reply = replace(again, compute_ms=again.compute_ms + reply.compute_ms)
@@ -761,6 +820,7 @@ class Navigator:
                 max_accel=self.limits.max_accel * cfg.accel_reserve,
                 duration=cfg.horizon_check,
                 heading=heading,
+                speeds=(1.0, 0.5),
             ):
                 out.append((Action.DODGE, traj))
         return out
