@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import kinoplan as kp
+from kinoplan.online import Action
 from kinoplan.online.config import OnlineConfig
 from kinoplan.online.loop import run_episode
-from kinoplan.online import Action
 from kinoplan.online.planners import DirectPlanner, KinoplanPlanner, PlanReply, make_planner
 from kinoplan.sim import PAPER_GOAL, paper_scenario
 

@@ -164,7 +164,7 @@ def test_time_must_increase_and_goals_lie_in_the_field():
             nav.set_goal([30.0, 0.0, 0.0])
         with pytest.raises(kp.InvalidInputError, match="goal: expected shape \\(3,\\)"):
             nav.set_goal([1.0, 0.0])
-    with pytest.raises(kp.InvalidInputError, match="limits: expected a kinoplan.RobotLimits"):
+    with pytest.raises(kp.InvalidInputError, match=r"limits: expected a kinoplan\.RobotLimits"):
         kp.Navigator(limits=3.0)
     with pytest.raises(kp.InvalidInputError, match="clock: expected 'sim' or 'wall'"):
         kp.Navigator(clock="gps")
@@ -223,7 +223,7 @@ def test_without_plans_it_dodges_a_crossing_robot_instead_of_braking_into_its_pa
     # Standing still is a collision: a robot comes straight through the start position.
     obs = lambda t: np.array([[0.0, 3.0 - 1.5 * t, 0.0, -1.5, 0.25]])  # noqa: E731
     with _nav(planner=NeverSolves()) as nav:
-        base, cmds = _drive(nav, [4.0, 0.0, 0.0], obs, pose=(0.0, 0.0, 0.0), seconds=3.0)
+        _, cmds = _drive(nav, [4.0, 0.0, 0.0], obs, pose=(0.0, 0.0, 0.0), seconds=3.0)
     ts = np.arange(len(cmds)) * DT
     statuses = {c.status for c in cmds}
     assert kp.NavStatus.EVADING in statuses
@@ -237,9 +237,6 @@ def test_without_plans_it_dodges_a_crossing_robot_instead_of_braking_into_its_pa
 
 
 def test_a_stopped_robot_runs_from_a_chaser():
-    def obs(t, state={"p": np.array([3.0, 0.0])}):
-        return None
-
     base = Unicycle((0.0, 0.0, 0.0))
     chaser = np.array([3.0, 0.5])
     with _nav() as nav:

@@ -4,9 +4,10 @@ import math
 
 import numpy as np
 import pytest
-from conftest import check_solution, check_tree, random_state, random_world
 
 import kinoplan as kp
+from conftest import check_solution, check_tree, random_state, random_world
+from kinoplan.dynamics import cruise_profile
 from kinoplan.dynamics.limits import (
     edge_max_control,
     edge_max_control_scalar,
@@ -14,7 +15,6 @@ from kinoplan.dynamics.limits import (
     edge_max_speed_scalar,
     edge_within_limits_scalar,
 )
-from kinoplan.dynamics import cruise_profile
 from kinoplan.trajectory import hermite_coeffs
 
 

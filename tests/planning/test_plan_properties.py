@@ -8,9 +8,9 @@ import math
 
 import numpy as np
 import pytest
-from conftest import R, check_solution, check_tree, dense_check, random_state, random_world
 
 import kinoplan as kp
+from conftest import R, check_solution, check_tree, dense_check, random_state, random_world
 
 N_SCENARIOS = 1500
 

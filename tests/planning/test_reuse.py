@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
-from conftest import R, check_solution, check_tree
 
 import kinoplan as kp
+from conftest import R, check_solution, check_tree
 from kinoplan.experiments.bench_planner import scenario
 
 CFG = kp.PlannerConfig(tree_size=40, try_direct=False)

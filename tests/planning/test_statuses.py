@@ -5,9 +5,9 @@ import threading
 
 import numpy as np
 import pytest
-from conftest import R, check_solution, check_tree, dense_check
 
 import kinoplan as kp
+from conftest import R, check_solution, check_tree, dense_check
 
 FIELD = kp.Field(length=12.0, width=8.0)
 START = np.array([-5.0, 0.0, 0.0, 0.0])

@@ -4,9 +4,9 @@ import threading
 import time
 
 import numpy as np
-from conftest import R, check_solution, check_tree
 
 import kinoplan as kp
+from conftest import R, check_solution, check_tree
 from kinoplan.experiments.bench_planner import scenario
 
 BIG = kp.PlannerConfig(tree_size=20_000, try_direct=False, max_iterations=10**9)
