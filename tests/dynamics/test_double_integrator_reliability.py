@@ -139,8 +139,8 @@ def test_normal_pairs_are_bit_identical_to_the_kernel():
 @fuzz(300)
 @given(x0=states(), x1=states(), r=positive)
 def test_fuzz_solve_never_nan(x0, x1, r):
-    """Finite input: tau* and cost finite, tau* >= 0, cost >= tau*, tau* = 0 only for equal
-    states; or InvalidInputError when float64 cannot hold the answer. Never NaN."""
+    """Finite input: tau* and cost finite, tau* >= 0, cost >= tau*, tau* = 0 (with cost 0)
+    only for equal states; or InvalidInputError when float64 cannot hold the answer."""
     try:
         model = kp.DoubleIntegrator(r)
         tau, cost = model.solve(x0, x1)
@@ -149,21 +149,25 @@ def test_fuzz_solve_never_nan(x0, x1, r):
     tau, cost = float(tau), float(cost)
     assert math.isfinite(tau) and math.isfinite(cost)
     assert tau >= 0.0 and cost >= tau * (1 - 1e-12)
-    if tau == 0.0:
-        assert x0[:2] == x1[:2] and x0[2:] == x1[2:] and cost == 0.0
+    if tau == 0.0:  # only for equal states, up to a step float64 cannot square (< 1.5e-162 m)
+        assert cost == 0.0 and x0[2:] == x1[2:]
+        assert all((a - b) * (a - b) == 0.0 for a, b in zip(x0[:2], x1[:2]))
 
 
 @fuzz(200)
 @given(x0=states(), x1=states(), k=st.integers(-400, 400))
 def test_fuzz_scale_invariance(x0, x1, k):
-    """Rescaled pairs give rescaled answers (within rounding of the moderate original)."""
+    """Rescaled pairs give rescaled answers. The optimal cost agrees to 1e-9; tau* itself
+    only to 1e-3, because at a flat minimum (e.g. [0, 0, 1, 0] -> [0, 0.25, 0, 1000]) the
+    closed form's rounding moves tau* by ~1e-4 relative at a cost change of ~1e-8 (the
+    batched and single-pair kernels differ as much there)."""
     x0 = np.clip(np.asarray(x0), -1e3, 1e3)
     x1 = np.clip(np.asarray(x1), -1e3, 1e3)
     assume(np.max(np.abs(x1 - x0)) > 1e-3)
     tau0, c0 = MODEL.solve(x0, x1)
     tau, c = MODEL.solve(_scaled(x0, k), _scaled(x1, k))
-    assert math.ldexp(float(tau), -k) == pytest.approx(float(tau0), rel=1e-6)
-    assert math.ldexp(float(c), -k) == pytest.approx(float(c0), rel=1e-6)
+    assert math.ldexp(float(c), -k) == pytest.approx(float(c0), rel=1e-9)
+    assert math.ldexp(float(tau), -k) == pytest.approx(float(tau0), rel=1e-3)
 
 
 @fuzz(150)
@@ -187,7 +191,9 @@ def test_fuzz_steer_is_finite_and_ends_at_the_goal(x0, x1, t0):
 def test_fuzz_cost_at_never_nan(x0, x1, tau):
     c = float(MODEL.cost_at(x0, x1, tau))
     assert not math.isnan(c)
-    if tau <= 0.0 and not (x0 == x1 and tau == 0.0):
+    # "Equal" as the kernel has it: same velocity, and a step float64 cannot square.
+    equal = x0[2:] == x1[2:] and all((a - b) * (a - b) == 0.0 for a, b in zip(x0[:2], x1[:2]))
+    if tau <= 0.0 and not (equal and tau == 0.0):
         assert c == math.inf
 
 

@@ -310,7 +310,9 @@ class DoubleIntegrator:
 
     def cost_at(self, x0, x1, tau) -> np.ndarray:
         """``c(tau)`` at given durations [s] (``inf`` where ``tau <= 0`` and at ``tau = inf``;
-        equal states cost 0 at ``tau = 0``). ``tau`` broadcasts against the pairs."""
+        equal states cost 0 at ``tau = 0``, as for :meth:`solve`: equal velocities and
+        positions closer than float64 can square, < 1.5e-162 m). ``tau`` broadcasts
+        against the pairs."""
         x0, x1 = self._pair(x0, x1)
         tau = as_array(tau, "tau", finite=False)
         if np.any(np.isnan(tau)):
