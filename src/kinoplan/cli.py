@@ -86,6 +86,9 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument("--out", type=Path, default=Path("out/demo"))
     d.add_argument("--seed", type=_seed, default=1)
     d.add_argument("--no-animation", action="store_true", help="skip the GIF (faster)")
+    d.add_argument(
+        "--preset", choices=["product", "paper"], default="product", help="runtime settings (default: product)"
+    )
 
     s = sub.add_parser(
         "simulate",
@@ -112,12 +115,22 @@ def _parser() -> argparse.ArgumentParser:
 
     b = sub.add_parser("bench", help="benchmark suites, with progress bars")
     b.add_argument(
-        "suite", nargs="?", default="all", choices=["all", "steering", "world", "planner", "control", "online", "soak"]
+        "suite",
+        nargs="?",
+        default="all",
+        choices=["all", "steering", "world", "planner", "control", "online", "orca-world", "soak", "soak-drive"],
+        help="orca-world, soak and soak-drive are not part of 'all' (they take minutes to an hour)",
     )
     b.add_argument("--out", type=Path, default=Path("out/bench"))
     b.add_argument("--quick", action="store_true")
     b.add_argument("--episodes", type=_int_in(1, MAX_EPISODES), default=20, help="per planner (at most 1000)")
     b.add_argument("--seed", type=_seed, default=0)
+    b.add_argument(
+        "--planners",
+        default=None,
+        help="bench online: comma-separated rows (default all: kinoplan,paper,kinoplan-cv,sampling,"
+        "static-replan,direct,orca)",
+    )
     return p
 
 
@@ -189,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "demo":
             from .experiments.demo import run as run_demo
 
-            run_demo(args.out, seed=args.seed, animation=not args.no_animation)
+            run_demo(args.out, seed=args.seed, animation=not args.no_animation, preset=args.preset)
         elif args.command == "simulate":
             from .experiments.episode import run_cli
 
@@ -207,7 +220,8 @@ def main(argv: list[str] | None = None) -> int:
         elif args.command == "bench":
             from .experiments.bench import run as run_bench
 
-            run_bench(args.suite, args.out, quick=args.quick, episodes=args.episodes, seed=args.seed)
+            planners = None if args.planners is None else [p.strip() for p in args.planners.split(",") if p.strip()]
+            run_bench(args.suite, args.out, quick=args.quick, episodes=args.episodes, seed=args.seed, planners=planners)
     except InvalidInputError as exc:
         print(f"kinoplan {args.command}: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
