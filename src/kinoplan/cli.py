@@ -167,6 +167,29 @@ def _check(args) -> object:
 
     if getattr(args, "out", None) is not None:
         check_out_dir(args.out)
+    if args.command == "bench" and args.planners is not None:
+        from .experiments.bench_online import PLANNER_NAMES
+
+        names = [p.strip() for p in args.planners.split(",") if p.strip()]
+        unknown = [p for p in names if p not in PLANNER_NAMES]
+        if not names or unknown:
+            got = repr(args.planners) if not names else f"{unknown[0]!r}"
+            raise InvalidInputError(
+                f"--planners: expected comma-separated names of {', '.join(PLANNER_NAMES)}, got {got}"
+            )
+        if args.suite not in ("all", "online"):
+            raise InvalidInputError(
+                f"--planners: expected only with the online suite (or all), got suite {args.suite!r}"
+            )
+        if "orca" in names:
+            from .online.orca import orca_available
+
+            if not orca_available():
+                raise InvalidInputError(
+                    "--planners: expected rows whose dependencies are installed, got 'orca' without the optional "
+                    "pyrvo (pip install 'kinoplan[orca]')"
+                )
+        args.planners = names
     if args.command == "simulate":
         from .experiments import settings
         from .online.planners import PLANNERS
@@ -220,8 +243,9 @@ def main(argv: list[str] | None = None) -> int:
         elif args.command == "bench":
             from .experiments.bench import run as run_bench
 
-            planners = None if args.planners is None else [p.strip() for p in args.planners.split(",") if p.strip()]
-            run_bench(args.suite, args.out, quick=args.quick, episodes=args.episodes, seed=args.seed, planners=planners)
+            run_bench(
+                args.suite, args.out, quick=args.quick, episodes=args.episodes, seed=args.seed, planners=args.planners
+            )
     except InvalidInputError as exc:
         print(f"kinoplan {args.command}: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2

@@ -22,9 +22,14 @@ from kinoplan.cli import main
 COMMANDS = ["simulate", "demo", "bench", "reproduce"]
 
 
-def _kinoplan(*args, cwd=None, timeout=600):
+def _kinoplan(*args, cwd=None, timeout=600, env=None):
     return subprocess.run(
-        [sys.executable, "-m", "kinoplan", *args], capture_output=True, text=True, cwd=cwd, timeout=timeout
+        [sys.executable, "-m", "kinoplan", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=timeout,
+        env=None if env is None else {**os.environ, **env},
     )
 
 
@@ -119,6 +124,10 @@ def test_bad_config_is_refused_before_any_work(tmp_path, make, match):
         (["simulate", "--bogus"], "--bogus: expected an argument of `kinoplan simulate --help`"),
         (["bench", "--episodes", "1000000"], "--episodes: expected an integer in [1, 1000], got 1000000"),
         (["bench", "nonsense"], "suite: expected one of"),
+        (["bench", "--planners", "kinoplan,teleport"], "--planners: expected comma-separated names of"),
+        (["bench", "--planners", ","], "--planners: expected comma-separated names of"),
+        (["bench", "steering", "--planners", "kinoplan"], "--planners: expected only with the online suite"),
+        (["demo", "--preset", "fast"], "--preset: expected one of 'product', 'paper', got 'fast'"),
     ],
 )
 def test_bad_flags_give_one_line(tmp_path, args, match):
@@ -148,7 +157,8 @@ def test_config_clock_holds_end_to_end(tmp_path):
     """C1's reproducer: `[online] clock = "wall"` is what the episode reports."""
     cfg = tmp_path / "c.toml"
     cfg.write_text('[online]\nclock = "wall"\nmax_time = 0.3\n[sim]\nn_obstacles = 1\n')
-    out = _kinoplan("simulate", "--config", str(cfg), "--out", str(tmp_path / "o"))
+    # Plain Python kernels: a wall-clock episode must not wait for a compiler on a cold cache.
+    out = _kinoplan("simulate", "--config", str(cfg), "--out", str(tmp_path / "o"), env={"KINOPLAN_JIT": "0"})
     assert out.returncode == 0, out.stderr[-2000:]
     assert json.loads((tmp_path / "o" / "metrics.json").read_text())["clock"] == "wall"
 
@@ -169,6 +179,7 @@ _tokens = st.sampled_from(
         "--clock", "--planner", "--config", "--out", "--quick", "--episodes", "--no-animation", "sim", "wall",
         "kinoplan", "sampling", "online", "soak", "steering", "0", "1", "-1", "1e308", "nan", "inf", "-0",
         "2001", "10000000000000000000000", "/dev/zero", "/proc/x", "/", "", "--", "-h", "=", "\x00", "é",
+        "--planners", "--preset", "paper", "product", "orca-world", "soak-drive", "kinoplan,direct", ",",
     ]
 )  # fmt: skip
 
