@@ -196,3 +196,21 @@ def test_fuzz_argv_never_tracebacks(argv):
     assert code in (0, 2, "ran"), (code, err)
     if code == 2:
         assert err.count("\n") == 1 and err.startswith("kinoplan"), err
+
+
+def test_summary_line_reads_missing_metrics_as_na():
+    """A wall-clock episode shorter than its first plan has no plan times: the summary used
+    to raise TypeError after the whole episode had run (found by the end-to-end test)."""
+    from kinoplan.experiments.episode import summary_line
+
+    m = {
+        "reached_goal": False,
+        "time_to_goal": None,
+        "collisions": 0,
+        "min_clearance": 1.5,
+        "replans": 0,
+        "plan_time_ms": {"median": None, "p99": None},
+        "control_lateness_ms": {"median": 0.1, "p99": 0.2},
+    }
+    line = summary_line(m)
+    assert "plan_time_ms median=n/a p99=n/a" in line and "time_to_goal=n/a" in line and "\n" not in line

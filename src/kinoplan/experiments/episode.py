@@ -133,13 +133,18 @@ class _Progress:
 
 
 def summary_line(m: dict) -> str:
-    ttg = "n/a" if m["time_to_goal"] is None else f"{m['time_to_goal']:.2f} s"
+    """One line of the episode's headline metrics; a metric that is ``None`` (e.g. no plan
+    finished in a short wall-clock episode) reads ``n/a``."""
+
+    def num(value, fmt: str, unit: str = "") -> str:
+        return "n/a" if value is None else f"{value:{fmt}}{unit}"
+
+    pt, cl = m["plan_time_ms"], m["control_lateness_ms"]
     return (
-        f"reached_goal={m['reached_goal']} time_to_goal={ttg} collisions={m['collisions']} "
-        f"min_clearance={m['min_clearance']:.3f} m replans={m['replans']} "
-        f"plan_time_ms median={m['plan_time_ms']['median']:.2f} p99={m['plan_time_ms']['p99']:.2f} "
-        f"control_lateness_ms median={m['control_lateness_ms']['median']:.2f} "
-        f"p99={m['control_lateness_ms']['p99']:.2f}"
+        f"reached_goal={m['reached_goal']} time_to_goal={num(m['time_to_goal'], '.2f', ' s')} "
+        f"collisions={m['collisions']} min_clearance={num(m['min_clearance'], '.3f', ' m')} replans={m['replans']} "
+        f"plan_time_ms median={num(pt['median'], '.2f')} p99={num(pt['p99'], '.2f')} "
+        f"control_lateness_ms median={num(cl['median'], '.2f')} p99={num(cl['p99'], '.2f')}"
     )
 
 
