@@ -315,9 +315,14 @@ class Trajectory:
     def max_control(self) -> float:
         """Exact ``max |u(t)|`` (Euclidean norm): ``u`` is affine per edge, so at an end."""
         h = self.edge_durations()
-        ua = 2.0 * self._coeffs[:, :, 2]
-        ub = ua + 6.0 * (self._coeffs[:, :, 3] * h[:, None])  # c3 h first: 6 c3 alone may overflow
-        # hypot, not norm: squaring accelerations beyond 1e154 would overflow.
+        with np.errstate(over="ignore"):
+            ua = 2.0 * self._coeffs[:, :, 2]
+            ub = ua + 6.0 * self._coeffs[:, :, 3] * h[:, None]
+            out = float(max(np.linalg.norm(ua, axis=-1).max(), np.linalg.norm(ub, axis=-1).max()))
+        if np.isfinite(out):
+            return out
+        # Accelerations beyond 1e154 overflow when squared: hypot, with c3 h formed first.
+        ub = ua + 6.0 * (self._coeffs[:, :, 3] * h[:, None])
         return float(max(np.hypot(ua[:, 0], ua[:, 1]).max(), np.hypot(ub[:, 0], ub[:, 1]).max()))
 
     def max_speed(self) -> float:

@@ -43,7 +43,7 @@ def braking_trajectory(state, t0: float = 0.0, decel: float = 3.0, hold: float =
     c[0, :, 0] = state[:2]
     c[0, :, 1] = state[2:]
     with np.errstate(over="ignore"):  # refused just below
-        c[0, :, 2] = -0.5 * decel * (state[2:] / speed)
+        c[0, :, 2] = -0.5 * decel * state[2:] / speed
         c[1, :, 0] = state[:2] + 0.5 * state[2:] * t_stop  # distance v^2 / (2a) along v
         knots = np.array([t0, t0 + t_stop, t0 + t_stop + hold])
     if not (np.all(np.isfinite(knots)) and np.all(representable(c, np.diff(knots)))):
