@@ -19,7 +19,11 @@ import tempfile
 from pathlib import Path
 from typing import NoReturn
 
-__all__ = ["MAX_EPISODES", "main"]
+__all__ = ["MAX_EPISODES", "MAX_WORKERS", "main"]
+
+#: Most local worker processes ``kinoplan sweep --workers`` starts: more than any machine
+#: has cores, few enough that a typo (``--workers 100000``) cannot fork-bomb it.
+MAX_WORKERS = 1024
 
 #: Most episodes ``kinoplan bench online`` accepts per planner: each takes seconds, and
 #: the suite runs five variants, so 1000 is already hours of work.
@@ -118,8 +122,19 @@ def _parser() -> argparse.ArgumentParser:
         "suite",
         nargs="?",
         default="all",
-        choices=["all", "steering", "world", "planner", "control", "online", "orca-world", "soak", "soak-drive"],
-        help="orca-world, soak and soak-drive are not part of 'all' (they take minutes to an hour)",
+        choices=[
+            "all",
+            "steering",
+            "world",
+            "planner",
+            "control",
+            "online",
+            "orca-world",
+            "soak",
+            "soak-drive",
+            "sweep",
+        ],
+        help="orca-world, soak, soak-drive and sweep are not part of 'all' (they take minutes to an hour)",
     )
     b.add_argument("--out", type=Path, default=Path("out/bench"))
     b.add_argument("--quick", action="store_true")
@@ -131,6 +146,16 @@ def _parser() -> argparse.ArgumentParser:
         help="bench online: comma-separated rows (default all: kinoplan,paper,kinoplan-cv,sampling,"
         "static-replan,direct,orca)",
     )
+    b.add_argument("--scheduler", default=None, help="bench online on a Dask cluster, tcp://HOST:PORT")
+
+    w = sub.add_parser("sweep", help="seeded episodes over a grid of settings; resumable, local or Dask")
+    w.add_argument("--config", type=Path, required=True, help="sweep TOML: [sweep], [grid] and/or [[list]]")
+    w.add_argument("--scheduler", default=None, help="a Dask scheduler tcp://HOST:PORT (default: local processes)")
+    w.add_argument(
+        "--workers", type=_int_in(1, MAX_WORKERS), default=None, help="local worker processes (default: cores)"
+    )
+    w.add_argument("--out", type=Path, default=None, help="output folder (default: [sweep] output)")
+    w.add_argument("--no-plots", action="store_true", help="skip sweep.png")
     return p
 
 
@@ -161,12 +186,35 @@ def check_out_dir(path: Path, name: str = "--out") -> None:
         raise InvalidInputError(f"{name}: expected a writable directory, got {text!r} ({reason})") from None
 
 
+def _check_scheduler(address: str) -> None:
+    """A Dask scheduler address ``tcp://HOST:PORT`` (or ``tls://``), with distributed installed."""
+    import importlib.util
+
+    from .errors import InvalidInputError
+
+    m = re.fullmatch(r"(tcp|tls)://([^\s/:]+|\[[0-9a-fA-F:]+\]):(\d{1,5})", address)
+    if m is None or not 0 < int(m.group(3)) < 65536:
+        raise InvalidInputError(f"--scheduler: expected a Dask address tcp://HOST:PORT, got {address!r}")
+    if importlib.util.find_spec("distributed") is None:
+        raise InvalidInputError(
+            f"--scheduler: expected the optional Dask client (pip install 'kinoplan[dask]'), got {address!r} without it"
+        )
+
+
 def _check(args) -> object:
     """Check everything the command needs before it starts; returns resolved settings or None."""
     from .errors import InvalidInputError
 
     if getattr(args, "out", None) is not None:
         check_out_dir(args.out)
+    if getattr(args, "scheduler", None) is not None:
+        _check_scheduler(args.scheduler)
+    if args.command == "sweep":
+        from .experiments.sweep import load_sweep
+
+        config = load_sweep(args.config, output=args.out)  # refuses a bad file before any work
+        if args.out is None:
+            check_out_dir(config.output, "[sweep] output")
     if args.command == "bench" and args.planners is not None:
         from .experiments.bench_online import PLANNER_NAMES
 
@@ -215,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
             f"kinoplan {args.command}: {extra[0]}: expected an argument of `kinoplan {args.command} --help`, "
             f"got an unknown one\n",
         )
-    if args.command in ("bench", "reproduce"):
+    if args.command in ("bench", "reproduce", "sweep"):
         # Benchmarks measure compiled speed: compile even on a cold cache (see kinoplan._jit).
         os.environ.setdefault("KINOPLAN_JIT", "1")
     from .errors import InvalidInputError
@@ -244,8 +292,18 @@ def main(argv: list[str] | None = None) -> int:
             from .experiments.bench import run as run_bench
 
             run_bench(
-                args.suite, args.out, quick=args.quick, episodes=args.episodes, seed=args.seed, planners=args.planners
+                args.suite,
+                args.out,
+                quick=args.quick,
+                episodes=args.episodes,
+                seed=args.seed,
+                planners=args.planners,
+                scheduler=args.scheduler,
             )
+        elif args.command == "sweep":
+            from .experiments.sweep import run_cli as run_sweep
+
+            run_sweep(args)
     except InvalidInputError as exc:
         print(f"kinoplan {args.command}: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2

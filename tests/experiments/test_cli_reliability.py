@@ -5,8 +5,10 @@ import contextlib
 import io
 import json
 import os
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from hypothesis import given
@@ -16,6 +18,7 @@ import kinoplan.experiments.bench as bench_mod
 import kinoplan.experiments.demo as demo_mod
 import kinoplan.experiments.episode as episode_mod
 import kinoplan.experiments.reproduce as reproduce_mod
+import kinoplan.experiments.sweep as sweep_mod
 from fuzzing import fuzz
 from kinoplan.cli import main
 
@@ -50,6 +53,7 @@ def _no_work():
         mp.setattr(episode_mod, "episode", tripwire)
         mp.setattr(reproduce_mod, "run", tripwire)
         mp.setattr(bench_mod, "run", tripwire)
+        mp.setattr(sweep_mod, "run", tripwire)
         yield
 
 
@@ -128,12 +132,27 @@ def test_bad_config_is_refused_before_any_work(tmp_path, make, match):
         (["bench", "--planners", ","], "--planners: expected comma-separated names of"),
         (["bench", "steering", "--planners", "kinoplan"], "--planners: expected only with the online suite"),
         (["demo", "--preset", "fast"], "--preset: expected one of 'product', 'paper', got 'fast'"),
+        (["bench", "--scheduler", "localhost:8786"], "--scheduler: expected a Dask address tcp://HOST:PORT"),
+        (["bench", "--scheduler", "tcp://h:99999"], "--scheduler: expected a Dask address tcp://HOST:PORT"),
+        (["sweep", "--config", "/dev/zero"], "--config: expected a regular TOML file, got a special file"),
+        (["sweep", "--config", "/dev/zero", "--workers", "100000"], "--workers: expected an integer in [1, 1024]"),
+        (["sweep"], "the following arguments are required: --config"),
     ],
 )
 def test_bad_flags_give_one_line(tmp_path, args, match):
     code, err = _run([*args, "--out", str(tmp_path / "o")])
     assert code == 2 and match in err and err.count("\n") == 1, err
     assert err.startswith(f"kinoplan {args[0]}: ")
+
+
+def test_sweep_output_from_the_file_is_checked_before_any_work(tmp_path):
+    docs = Path(__file__).resolve().parents[2] / "docs" / "sweep.toml"
+    (tmp_path / "afile").write_text("x")
+    text = re.sub(r"(?m)^output *=.*$", f"output = {str(tmp_path / 'afile')!r}", docs.read_text())
+    cfg = tmp_path / "sweep.toml"
+    cfg.write_text(text)
+    code, err = _run(["sweep", "--config", str(cfg)])
+    assert code == 2 and err.startswith("kinoplan sweep: [sweep] output: expected a directory") and err.count("\n") == 1
 
 
 def test_good_arguments_reach_the_work(tmp_path):
@@ -180,6 +199,7 @@ _tokens = st.sampled_from(
         "kinoplan", "sampling", "online", "soak", "steering", "0", "1", "-1", "1e308", "nan", "inf", "-0",
         "2001", "10000000000000000000000", "/dev/zero", "/proc/x", "/", "", "--", "-h", "=", "\x00", "é",
         "--planners", "--preset", "paper", "product", "orca-world", "soak-drive", "kinoplan,direct", ",",
+        "sweep", "--scheduler", "tcp://127.0.0.1:1", "--workers", "--no-plots", "docs/sweep.toml",
     ]
 )  # fmt: skip
 
