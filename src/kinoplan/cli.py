@@ -280,6 +280,17 @@ def _check(args) -> object:
         check_out_dir(args.record.parent, "--record")
         if args.record.is_dir():
             raise InvalidInputError(f"--record: expected a file path (FILE.mcap), got a directory {str(args.record)!r}")
+    if args.command == "ros-sim":
+        from .experiments.settings import MAX_OBSTACLE_SPEED
+
+        if args.obstacle_speed > MAX_OBSTACLE_SPEED:
+            raise InvalidInputError(
+                f"--obstacle-speed: expected at most {MAX_OBSTACLE_SPEED:g} m/s, got {args.obstacle_speed!r}"
+            )
+    if args.command == "ros":
+        from .experiments import settings
+
+        settings.read_config(args.config)  # a bad file is refused here, before any node starts
     if args.command == "simulate":
         from .experiments import settings
         from .online.planners import PLANNERS

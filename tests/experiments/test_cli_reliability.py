@@ -145,6 +145,18 @@ def test_bad_flags_give_one_line(tmp_path, args, match):
     assert err.startswith(f"kinoplan {args[0]}: ")
 
 
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (["ros-sim", "--obstacle-speed", "1e308"], "--obstacle-speed: expected at most 50 m/s"),
+        (["ros", "--config", "/dev/zero"], "--config: expected a regular TOML file, got a special file"),
+    ],
+)
+def test_ros_commands_check_their_arguments_first(args, match):
+    code, err = _run(args)
+    assert code == 2 and match in err and err.count("\n") == 1, err
+
+
 def test_sweep_output_from_the_file_is_checked_before_any_work(tmp_path):
     docs = Path(__file__).resolve().parents[2] / "docs" / "sweep.toml"
     (tmp_path / "afile").write_text("x")
