@@ -19,7 +19,11 @@ import tempfile
 from pathlib import Path
 from typing import NoReturn
 
-__all__ = ["MAX_EPISODES", "main"]
+__all__ = ["MAX_EPISODES", "MAX_WORKERS", "main"]
+
+#: Most local worker processes ``kinoplan sweep --workers`` starts: more than any machine
+#: has cores, few enough that a typo (``--workers 100000``) cannot fork-bomb it.
+MAX_WORKERS = 1024
 
 #: Most episodes ``kinoplan bench online`` accepts per planner: each takes seconds, and
 #: the suite runs five variants, so 1000 is already hours of work.
@@ -191,7 +195,9 @@ def _parser() -> argparse.ArgumentParser:
     w = sub.add_parser("sweep", help="seeded episodes over a grid of settings; resumable, local or Dask")
     w.add_argument("--config", type=Path, required=True, help="sweep TOML: [sweep], [grid] and/or [[list]]")
     w.add_argument("--scheduler", default=None, help="a Dask scheduler tcp://HOST:PORT (default: local processes)")
-    w.add_argument("--workers", type=_int_in(1), default=None, help="local worker processes (default: cores)")
+    w.add_argument(
+        "--workers", type=_int_in(1, MAX_WORKERS), default=None, help="local worker processes (default: cores)"
+    )
     w.add_argument("--out", type=Path, default=None, help="output folder (default: [sweep] output)")
     w.add_argument("--no-plots", action="store_true", help="skip sweep.png")
     return p
@@ -224,16 +230,73 @@ def check_out_dir(path: Path, name: str = "--out") -> None:
         raise InvalidInputError(f"{name}: expected a writable directory, got {text!r} ({reason})") from None
 
 
+def _check_scheduler(address: str) -> None:
+    """A Dask scheduler address ``tcp://HOST:PORT`` (or ``tls://``), with distributed installed."""
+    import importlib.util
+
+    from .errors import InvalidInputError
+
+    m = re.fullmatch(r"(tcp|tls)://([^\s/:]+|\[[0-9a-fA-F:]+\]):(\d{1,5})", address)
+    if m is None or not 0 < int(m.group(3)) < 65536:
+        raise InvalidInputError(f"--scheduler: expected a Dask address tcp://HOST:PORT, got {address!r}")
+    if importlib.util.find_spec("distributed") is None:
+        raise InvalidInputError(
+            f"--scheduler: expected the optional Dask client (pip install 'kinoplan[dask]'), got {address!r} without it"
+        )
+
+
 def _check(args) -> object:
     """Check everything the command needs before it starts; returns resolved settings or None."""
     from .errors import InvalidInputError
 
     if getattr(args, "out", None) is not None:
         check_out_dir(args.out)
+    if getattr(args, "scheduler", None) is not None:
+        _check_scheduler(args.scheduler)
+    if args.command == "sweep":
+        from .experiments.sweep import load_sweep
+
+        config = load_sweep(args.config, output=args.out)  # refuses a bad file before any work
+        if args.out is None:
+            check_out_dir(config.output, "[sweep] output")
+    if args.command == "bench" and args.planners is not None:
+        from .experiments.bench_online import PLANNER_NAMES
+
+        names = [p.strip() for p in args.planners.split(",") if p.strip()]
+        unknown = [p for p in names if p not in PLANNER_NAMES]
+        if not names or unknown:
+            got = repr(args.planners) if not names else f"{unknown[0]!r}"
+            raise InvalidInputError(
+                f"--planners: expected comma-separated names of {', '.join(PLANNER_NAMES)}, got {got}"
+            )
+        if args.suite not in ("all", "online"):
+            raise InvalidInputError(
+                f"--planners: expected only with the online suite (or all), got suite {args.suite!r}"
+            )
+        if "orca" in names:
+            from .online.orca import orca_available
+
+            if not orca_available():
+                raise InvalidInputError(
+                    "--planners: expected rows whose dependencies are installed, got 'orca' without the optional "
+                    "pyrvo (pip install 'kinoplan[orca]')"
+                )
+        args.planners = names
     if getattr(args, "record", None) is not None:
         check_out_dir(args.record.parent, "--record")
         if args.record.is_dir():
             raise InvalidInputError(f"--record: expected a file path (FILE.mcap), got a directory {str(args.record)!r}")
+    if args.command == "ros-sim":
+        from .experiments.settings import MAX_OBSTACLE_SPEED
+
+        if args.obstacle_speed > MAX_OBSTACLE_SPEED:
+            raise InvalidInputError(
+                f"--obstacle-speed: expected at most {MAX_OBSTACLE_SPEED:g} m/s, got {args.obstacle_speed!r}"
+            )
+    if args.command == "ros":
+        from .experiments import settings
+
+        settings.read_config(args.config)  # a bad file is refused here, before any node starts
     if args.command == "simulate":
         from .experiments import settings
         from .online.planners import PLANNERS
@@ -299,14 +362,13 @@ def main(argv: list[str] | None = None) -> int:
         elif args.command == "bench":
             from .experiments.bench import run as run_bench
 
-            planners = None if args.planners is None else [p.strip() for p in args.planners.split(",") if p.strip()]
             run_bench(
                 args.suite,
                 args.out,
                 quick=args.quick,
                 episodes=args.episodes,
                 seed=args.seed,
-                planners=planners,
+                planners=args.planners,
                 scheduler=args.scheduler,
                 sim=args.sim,
             )

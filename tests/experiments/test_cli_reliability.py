@@ -5,8 +5,10 @@ import contextlib
 import io
 import json
 import os
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from hypothesis import given
@@ -16,15 +18,21 @@ import kinoplan.experiments.bench as bench_mod
 import kinoplan.experiments.demo as demo_mod
 import kinoplan.experiments.episode as episode_mod
 import kinoplan.experiments.reproduce as reproduce_mod
+import kinoplan.experiments.sweep as sweep_mod
 from fuzzing import fuzz
 from kinoplan.cli import main
 
 COMMANDS = ["simulate", "demo", "bench", "reproduce"]
 
 
-def _kinoplan(*args, cwd=None, timeout=600):
+def _kinoplan(*args, cwd=None, timeout=600, env=None):
     return subprocess.run(
-        [sys.executable, "-m", "kinoplan", *args], capture_output=True, text=True, cwd=cwd, timeout=timeout
+        [sys.executable, "-m", "kinoplan", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=timeout,
+        env=None if env is None else {**os.environ, **env},
     )
 
 
@@ -45,6 +53,7 @@ def _no_work():
         mp.setattr(episode_mod, "episode", tripwire)
         mp.setattr(reproduce_mod, "run", tripwire)
         mp.setattr(bench_mod, "run", tripwire)
+        mp.setattr(sweep_mod, "run", tripwire)
         yield
 
 
@@ -119,12 +128,43 @@ def test_bad_config_is_refused_before_any_work(tmp_path, make, match):
         (["simulate", "--bogus"], "--bogus: expected an argument of `kinoplan simulate --help`"),
         (["bench", "--episodes", "1000000"], "--episodes: expected an integer in [1, 1000], got 1000000"),
         (["bench", "nonsense"], "suite: expected one of"),
+        (["bench", "--planners", "kinoplan,teleport"], "--planners: expected comma-separated names of"),
+        (["bench", "--planners", ","], "--planners: expected comma-separated names of"),
+        (["bench", "steering", "--planners", "kinoplan"], "--planners: expected only with the online suite"),
+        (["demo", "--preset", "fast"], "--preset: expected one of 'product', 'paper', got 'fast'"),
+        (["bench", "--scheduler", "localhost:8786"], "--scheduler: expected a Dask address tcp://HOST:PORT"),
+        (["bench", "--scheduler", "tcp://h:99999"], "--scheduler: expected a Dask address tcp://HOST:PORT"),
+        (["sweep", "--config", "/dev/zero"], "--config: expected a regular TOML file, got a special file"),
+        (["sweep", "--config", "/dev/zero", "--workers", "100000"], "--workers: expected an integer in [1, 1024]"),
+        (["sweep"], "the following arguments are required: --config"),
     ],
 )
 def test_bad_flags_give_one_line(tmp_path, args, match):
     code, err = _run([*args, "--out", str(tmp_path / "o")])
     assert code == 2 and match in err and err.count("\n") == 1, err
     assert err.startswith(f"kinoplan {args[0]}: ")
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (["ros-sim", "--obstacle-speed", "1e308"], "--obstacle-speed: expected at most 50 m/s"),
+        (["ros", "--config", "/dev/zero"], "--config: expected a regular TOML file, got a special file"),
+    ],
+)
+def test_ros_commands_check_their_arguments_first(args, match):
+    code, err = _run(args)
+    assert code == 2 and match in err and err.count("\n") == 1, err
+
+
+def test_sweep_output_from_the_file_is_checked_before_any_work(tmp_path):
+    docs = Path(__file__).resolve().parents[2] / "docs" / "sweep.toml"
+    (tmp_path / "afile").write_text("x")
+    text = re.sub(r"(?m)^output *=.*$", f"output = {str(tmp_path / 'afile')!r}", docs.read_text())
+    cfg = tmp_path / "sweep.toml"
+    cfg.write_text(text)
+    code, err = _run(["sweep", "--config", str(cfg)])
+    assert code == 2 and err.startswith("kinoplan sweep: [sweep] output: expected a directory") and err.count("\n") == 1
 
 
 def test_good_arguments_reach_the_work(tmp_path):
@@ -148,7 +188,8 @@ def test_config_clock_holds_end_to_end(tmp_path):
     """C1's reproducer: `[online] clock = "wall"` is what the episode reports."""
     cfg = tmp_path / "c.toml"
     cfg.write_text('[online]\nclock = "wall"\nmax_time = 0.3\n[sim]\nn_obstacles = 1\n')
-    out = _kinoplan("simulate", "--config", str(cfg), "--out", str(tmp_path / "o"))
+    # Plain Python kernels: a wall-clock episode must not wait for a compiler on a cold cache.
+    out = _kinoplan("simulate", "--config", str(cfg), "--out", str(tmp_path / "o"), env={"KINOPLAN_JIT": "0"})
     assert out.returncode == 0, out.stderr[-2000:]
     assert json.loads((tmp_path / "o" / "metrics.json").read_text())["clock"] == "wall"
 
@@ -169,6 +210,8 @@ _tokens = st.sampled_from(
         "--clock", "--planner", "--config", "--out", "--quick", "--episodes", "--no-animation", "sim", "wall",
         "kinoplan", "sampling", "online", "soak", "steering", "0", "1", "-1", "1e308", "nan", "inf", "-0",
         "2001", "10000000000000000000000", "/dev/zero", "/proc/x", "/", "", "--", "-h", "=", "\x00", "é",
+        "--planners", "--preset", "paper", "product", "orca-world", "soak-drive", "kinoplan,direct", ",",
+        "sweep", "--scheduler", "tcp://127.0.0.1:1", "--workers", "--no-plots", "docs/sweep.toml",
     ]
 )  # fmt: skip
 
@@ -185,3 +228,21 @@ def test_fuzz_argv_never_tracebacks(argv):
     assert code in (0, 2, "ran"), (code, err)
     if code == 2:
         assert err.count("\n") == 1 and err.startswith("kinoplan"), err
+
+
+def test_summary_line_reads_missing_metrics_as_na():
+    """A wall-clock episode shorter than its first plan has no plan times: the summary used
+    to raise TypeError after the whole episode had run (found by the end-to-end test)."""
+    from kinoplan.experiments.episode import summary_line
+
+    m = {
+        "reached_goal": False,
+        "time_to_goal": None,
+        "collisions": 0,
+        "min_clearance": 1.5,
+        "replans": 0,
+        "plan_time_ms": {"median": None, "p99": None},
+        "control_lateness_ms": {"median": 0.1, "p99": 0.2},
+    }
+    line = summary_line(m)
+    assert "plan_time_ms median=n/a p99=n/a" in line and "time_to_goal=n/a" in line and "\n" not in line
