@@ -76,13 +76,13 @@ def test_dodges_are_limited_swerves_in_every_direction():
 
 
 def test_ranking_prefers_clear_then_latest_contact_and_keeps_progress_on_ties():
-    wall = kp.MovingCircle((3.0, 0.0), (0.0, 0.0), 0.3)  # a robot standing in the way
+    wall = kp.MovingCircle((1.5, 0.0), (0.0, 0.0), 0.3)  # a robot standing in the way
     world = _world(wall)
     ahead = kp.Trajectory.hold([0.0, 0.0, 2.0, 0.0], duration=3.0)
     slower = kp.Trajectory.hold([0.0, 0.0, 1.0, 0.0], duration=3.0)
     side = kp.Trajectory.hold([0.0, 0.0, 0.0, 2.0], duration=3.0)
     best, contact = choose([(Action.KEEP, ahead), (Action.BRAKE, slower)], world, world, 3.0)
-    assert best == 1 and math.isfinite(contact)  # both hit; the slower one later
+    assert best == 1 and math.isfinite(contact)  # both hit within a second; the slower one later
     best, contact = choose([(Action.KEEP, ahead), (Action.DODGE, side), (Action.DODGE, side)], world, world, 3.0)
     assert best == 1 and math.isinf(contact)  # the first of the equally clear ones
 

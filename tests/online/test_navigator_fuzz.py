@@ -47,12 +47,6 @@ def _drive(nav, run):
         assert np.all(np.isfinite(nav.obstacles))
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="issue 10 finding for the runtime: an obstacle on the robot (e.g. a 0-radius row at its position) makes "
-    "Navigator._emergency call Trajectory.concatenate on parts with a gap (0.5 then 0.55): update() raises "
-    "InvalidInputError instead of returning a command",
-)
 @fuzz(40)
 @given(run=ticks(), goal=_on_field, seed=st.integers(0, 100))
 def test_fuzz_navigator_on_the_field(run, goal, seed):
@@ -61,11 +55,6 @@ def test_fuzz_navigator_on_the_field(run, goal, seed):
         _drive(nav, run)
 
 
-@pytest.mark.xfail(
-    run=False,
-    reason="issue 10 finding for the runtime: with extreme finite measurements (|x| up to 1e308) the Navigator "
-    "after the ROS merge allocates without bound (17 GB, OOM-killed); not run until it refuses such input",
-)
 @fuzz(40)
 @given(run=ticks(extreme=True), seed=st.integers(0, 10))
 def test_fuzz_navigator_extreme_measurements(run, seed):

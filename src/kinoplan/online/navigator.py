@@ -185,6 +185,20 @@ def _obstacle_rows(obstacles, obstacle_ids, name: str = "obstacles"):
     return arr, arr[:, :2], arr[:, 4], obstacle_ids
 
 
+#: Measurements beyond these are sensor faults, not situations [m, m/s, rad/s, rad, s]:
+#: they are refused (InvalidInputError) before any arithmetic can overflow with them.
+MAX_POSITION = 1e4
+MAX_SPEED = 100.0
+MAX_RATE = 1e3
+MAX_ANGLE = 1e6
+MAX_TIME = 1e9
+
+
+def _bounded(values: np.ndarray, limit: float, name: str, what: str) -> None:
+    if values.size and float(np.max(np.abs(values))) > limit:
+        raise InvalidInputError(f"{name}: expected {what} within ±{limit:g}, got {float(np.max(np.abs(values))):.6g}")
+
+
 def _ids(obstacle_ids, k: int) -> list[int]:
     if obstacle_ids is None:
         return list(range(k))
@@ -484,7 +498,16 @@ class Navigator:
             raise InvalidInputError(f"pose: expected shape (3,) [x, y, theta], got {describe(pose)}")
         if velocity.shape != (3,):
             raise InvalidInputError(f"velocity: expected shape (3,) [vx, vy, omega], got {describe(velocity)}")
+        _bounded(np.array([t]), MAX_TIME, "t", "a time [s]")
+        _bounded(pose[:2], MAX_POSITION, "pose", "positions [m]")
+        _bounded(pose[2:], MAX_ANGLE, "pose", "a heading [rad]")
+        _bounded(velocity[:2], MAX_SPEED, "velocity", "speeds [m/s]")
+        _bounded(velocity[2:], MAX_RATE, "velocity", "a turn rate [rad/s]")
         rows, positions, radii, ids = _obstacle_rows(obstacles, obstacle_ids)
+        _bounded(positions, MAX_POSITION, "obstacles", "positions [m]")
+        _bounded(radii, MAX_POSITION, "obstacles", "radii [m]")
+        if rows is not None:
+            _bounded(rows[:, 2:4], MAX_SPEED, "obstacles", "speeds [m/s]")
         ids = _ids(ids, positions.shape[0])
         velocities = None if rows is None else rows[:, 2:4]
         self._rows = self._obs.update(t, ids, positions, radii, velocities, robot_xy=pose[:2])
@@ -805,7 +828,11 @@ class Navigator:
         if pending_ok:  # waiting for the plan already on its way is a candidate too
             pend = self._pending.record.trajectory
             now = self._reference.translation.after(t)
-            waiting = pend.after(t) if pend.t0 <= t else Trajectory.concatenate([_until(now, pend.t0), pend])
+            waiting = (
+                pend.after(t)
+                if pend.t0 <= t
+                else Trajectory.concatenate([_until(safety.extend(now, pend.t0), pend.t0), pend])
+            )
             candidates.insert(1, (Action.NEW, waiting.shifted(-t)))
         horizon = self.config.horizon_check
         bares, plannings = self._judging_worlds(world_bare, self._pursuers, self._rows, candidates, horizon)
