@@ -25,7 +25,9 @@ from kinoplan.online.config import OnlineConfig
 from kinoplan.sim import paper_config
 
 # Short episodes (4 s of the crossing) among fast robots, so that contacts occur.
-_SHORT = {"online": {"max_time": 4.0}, "sim": {"obstacle_max_speed": 2.0}}
+# Without event replanning and dodges the runtime is the paper's (keep or brake), so the
+# `direct` rows still meet contacts and both outcomes occur.
+_SHORT = {"online": {"max_time": 4.0, "event_replan": False, "evasion": False}, "sim": {"obstacle_max_speed": 2.0}}
 
 
 def _config(tmp_path, seeds=2, grid=None, **head):
