@@ -344,7 +344,7 @@ def test_cli_resumes_a_killed_sweep_with_every_row_once(tmp_path, reference):
     toml.write_text(
         '[sweep]\nseeds = { start = 10, count = 2 }\nplanner = ["kinoplan", "direct"]\n'
         f"output = {json.dumps(str(cfg.output))}\n"
-        "[online]\nmax_time = 4.0\n[sim]\nobstacle_max_speed = 2.0\n"
+        "[online]\nmax_time = 4.0\nevent_replan = false\nevasion = false\n[sim]\nobstacle_max_speed = 2.0\n"
         '[grid]\n"planner.tree_size" = [20, 40]\n'
     )
     cmd = [sys.executable, "-m", "kinoplan", "sweep", "--config", str(toml), "--workers", "1"]

@@ -26,7 +26,9 @@ cannot be killed; it is abandoned and replaced).
 
 from __future__ import annotations
 
+import atexit
 import multiprocessing as mp
+import multiprocessing.util
 import queue
 import threading
 import time
@@ -69,6 +71,18 @@ def _kill(proc) -> None:
         proc.join(timeout=2.0)
 
 
+#: Every live worker's process box. At interpreter exit they are killed before
+#: multiprocessing's own exit handler joins its children (atexit runs last-registered
+#: first), which would wait for ever on a stopped or hung child.
+_LIVE: weakref.WeakSet = weakref.WeakSet()
+
+
+@atexit.register
+def _kill_all_at_exit() -> None:
+    for worker in list(_LIVE):
+        _kill(worker._proc)
+
+
 class PlannerWorker:
     """A planner back end served asynchronously by a child process (``spawn``).
 
@@ -106,6 +120,7 @@ class PlannerWorker:
         self._closed = False
         self._start()
         self._finalizer = weakref.finalize(self, PlannerWorker._finalize, self._proc_box)
+        _LIVE.add(self)
 
     # The finalizer must not hold ``self``; it kills whatever child is current.
     @property
