@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import atexit
 import multiprocessing as mp
-import multiprocessing.util
+import multiprocessing.util  # its exit handler (joining children) must be registered before ours
 import queue
 import threading
 import time
