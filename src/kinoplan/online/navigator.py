@@ -344,14 +344,15 @@ class Navigator:
         self.config = config
         self.clock = config.clock
         self._planner = self._make_planner(planner, rng, keep_tree)
-        tracker_cfg = replace(
-            config.tracker,
-            max_speed=min(config.tracker.max_speed, limits.max_speed),
-            max_rate=min(config.tracker.max_rate, limits.max_rate),
+        # With hard limits the tracker may use all of them; otherwise it keeps its own caps within them.
+        own = config.tracker
+        self._tracker = PITracker(
+            replace(
+                own,
+                max_speed=limits.max_speed if config.respect_limits else min(own.max_speed, limits.max_speed),
+                max_rate=limits.max_rate if config.respect_limits else min(own.max_rate, limits.max_rate),
+            )
         )
-        if config.respect_limits:
-            tracker_cfg = replace(tracker_cfg, max_speed=limits.max_speed, max_rate=limits.max_rate)
-        self._tracker = PITracker(tracker_cfg)
         self._obs = ObstacleTracker()
         self._worker = None
         if self.clock == "wall":
@@ -558,7 +559,7 @@ class Navigator:
             if reason == "contact":
                 self.counters["events"] += 1
         if self.config.evasion and threat < math.inf:
-            self._emergency(t, state, threat)
+            self._emergency(t, state, threat, world_bare)
 
         cmd = self._tracker.update(t, pose, self._reference, dt)
         return self._command(t, cmd, pose)
@@ -809,7 +810,7 @@ class Navigator:
                 out.append((Action.DODGE, traj))
         return out
 
-    def _emergency(self, t: float, state: np.ndarray, threat: float) -> None:
+    def _emergency(self, t: float, state: np.ndarray, threat: float, world_bare: World) -> None:
         """The reference is predicted to collide before a new plan could help: rank the
         fallbacks from now, on this tick."""
         pending_ok = self._pending is not None and self._pending.record.action is Action.NEW
@@ -820,7 +821,6 @@ class Navigator:
             return
         if self._worker is None and threat >= soon:
             return  # the sim clock just replanned (or will next tick) in time
-        world_bare = self._world(t)
         start = self._reference.translation.state(t)
         if float(np.hypot(*(start[:2] - state[:2]))) > self.config.deviation_replan:
             start = state
