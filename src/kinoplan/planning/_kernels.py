@@ -90,7 +90,9 @@ REJECTED = 8  # samples with no free parent
 GOAL_SAMPLES = 9  # goal samples drawn
 FIRST_SOLUTION = 10  # iteration at which the goal was first reached (-1: not yet)
 LIMIT_FITTED = 11  # candidate edges stretched to fit the hard limits
-N_COUNTERS = 12
+INDEX_BOXES = 12  # k-d boxes whose bound an indexed query computed
+INDEX_STATES = 13  # states whose bound an indexed query computed
+N_COUNTERS = 14
 
 # fp (float parameters)
 FP_R = 0
@@ -105,6 +107,30 @@ TREE_FULL = 1
 NEED_SAMPLES = 2
 NEED_SPACE = 3
 
+#: Trees of more than this many nodes answer neighbour queries through the k-d
+#: :class:`Index` (:func:`nearest_indexed`, sub-linear per query); smaller ones by the
+#: linear bound pass (:func:`lower_bounds`, :func:`nearest`), which is faster there. Both
+#: are exact, so the switch changes no plan.
+INDEX_MIN_NODES = 1024
+
+#: States per k-d leaf [-]: small leaves give tight boxes; a leaf's states are bounded
+#: one by one (:func:`cost_lower_bound`), which is cheap next to a box bound.
+INDEX_LEAF = 16
+
+#: Weight [m per m/s] of a velocity spread against a position spread when a k-d split
+#: picks its axis, times ``sqrt(r)``: ``2 sqrt(r) |Δv|`` is the velocity term of the bound.
+VEL_SPLIT_WEIGHT = 2.0
+
+#: Edges of the duration intervals of :func:`box_bound` [s]: 0, then TAU_FIRST growing by
+#: TAU_RATIO, N_TAU intervals (the last ends at ~61 s; longer edges cost more than that).
+#: A ratio near 1 gives a tighter bound and more intervals to evaluate; 1.2 leaves ~4 %
+#: of the states of a 10 000-node tree in leaves that a query must open.
+TAU_FIRST = 0.05
+TAU_RATIO = 1.2
+N_TAU = 40
+#: Fine intervals per coarse one: far boxes are rejected on the coarse intervals alone.
+TAU_GROUP = 4
+
 #: Cap on ``k``, the neighbours per query: the sizes of the candidate lists in
 #: :class:`Scratch` (at ``neighbor_factor = 4`` it binds only past 9 million nodes).
 MAX_NEIGHBORS = 64
@@ -113,11 +139,15 @@ MAX_NEIGHBORS = 64
 #: every edge has positive cost and rewiring can never close a cycle.
 MIN_EDGE_DURATION = 1e-9
 
-#: Buckets of the neighbour search (see :func:`nearest`) and their width as a fraction
-#: of the previous query's ``k``-th cost: fine enough that the walk is nearly in sorted
-#: order of the bound, coarse enough that the last bucket (4x the guess) is rarely reached.
-N_BUCKETS = 64
-BUCKETS_PER_GUESS = 16.0
+#: The linear neighbour search (:func:`nearest`) first takes the nodes whose bound is
+#: below GUESS_MARGIN times the previous query's ``k``-th cost [-] (the k-th cost drifts
+#: slowly, so the cut rarely proves too low; then the rest are tried as well), and sorts
+#: them into N_BUCKETS buckets of the bound, so that they are solved nearly in rising order.
+GUESS_MARGIN = 1.25
+N_BUCKETS = 32
+#: Rounds of the linear search, the cut doubling each time, before the rest are tried
+#: unordered (after 6 rounds the cut is 40 times the guess).
+GUESS_ROUNDS = 6
 
 #: Added to denominators of the branch-free bound pass: at ``D = 0`` it turns ``0 / 0``
 #: into 0 (a valid, smaller bound) in compiled and plain Python alike.
@@ -152,6 +182,7 @@ class Scratch(NamedTuple):
     lb: np.ndarray  # float64 (cap,) bounds on c*(node, x)
     lb2: np.ndarray  # float64 (cap,) bounds on c*(x, node)
     order: np.ndarray  # int64 (cap,) bucket order
+    cand: np.ndarray  # int64 (cap,) candidates below the cut (nearest)
     bucket: np.ndarray  # int64 (N_BUCKETS + 2,) bucket starts
 
 
@@ -180,7 +211,62 @@ def new_scratch(cap: int) -> Scratch:
         lb=np.empty(cap),
         lb2=np.empty(cap),
         order=np.empty(cap, dtype=np.int64),
+        cand=np.empty(cap, dtype=np.int64),
         bucket=np.empty(N_BUCKETS + 2, dtype=np.int64),
+    )
+
+
+class Index(NamedTuple):
+    """A bucketed k-d tree over the node states ``(x, y, vx, vy)`` for exact k-nearest
+    queries in the cost metric that open only the boxes near the query
+    (:func:`nearest_indexed`).
+
+    Nodes are inserted one by one as the tree gets them (:func:`index_insert`): down to
+    a leaf, widening the boxes on the way; a full leaf (:data:`INDEX_LEAF` states) splits
+    at the median of its widest axis. The samples are independent and uniform, so the
+    k-d tree stays balanced without rebuilding. k-d node ``j`` has ``box[j]`` (8,)
+    (``min x, y, vx, vy, max x, y, vx, vy`` of the states below it) and children
+    ``child[j]``, ``child[j] + 1`` split at ``split[j]`` on axis ``axis[j]``, or
+    ``child[j] = -1`` and ``count[j]`` slots in ``items[j]``. ``meta`` holds the
+    number of k-d nodes and of indexed tree slots (always a prefix ``0 .. m - 1``);
+    ``heap_key``, ``heap_item`` are the best-first queue; ``tau`` (N_TAU + 1,) the
+    interval edges of :func:`box_bound`.
+    """
+
+    box: np.ndarray
+    child: np.ndarray
+    axis: np.ndarray
+    split: np.ndarray
+    count: np.ndarray
+    items: np.ndarray
+    meta: np.ndarray
+    heap_key: np.ndarray
+    heap_item: np.ndarray
+    tau: np.ndarray
+
+
+def new_index(cap: int) -> Index:
+    """An empty index for a tree of ``cap`` slots (filled by the kernels)."""
+    tau = np.empty(N_TAU + 1)
+    tau[0] = 0.0
+    tau[1:] = TAU_FIRST * TAU_RATIO ** np.arange(N_TAU)
+    # Every leaf but a lone root holds at least INDEX_LEAF / 2 states.
+    m = 4 * (cap // INDEX_LEAF) + 4
+    q = m + cap + 8  # the queue: k-d nodes and states, each at most once
+    box = np.empty((m, 8))
+    box[:, :4] = np.inf
+    box[:, 4:] = -np.inf
+    return Index(
+        box=box,
+        child=np.full(m, -1, dtype=np.int64),
+        axis=np.zeros(m, dtype=np.int64),
+        split=np.zeros(m),
+        count=np.zeros(m, dtype=np.int64),
+        items=np.zeros((m, INDEX_LEAF), dtype=np.int64),
+        meta=np.array([1, 0], dtype=np.int64),
+        heap_key=np.empty(q),
+        heap_item=np.empty(q, dtype=np.int64),
+        tau=tau,
     )
 
 
@@ -218,17 +304,23 @@ def grown_tree(tree: Tree, cap: int) -> Tree:
 def cost_lower_bound(x0, x1, sqrt_r, a_coef):
     """Cheap lower bound on ``c*(x0, x1)`` (see the module docstring): the best of the
     time-weight splits ``w`` in {0, 1/4, 1/2, 3/4, 1}."""
-    dpx = x1[0] - x0[0]
-    dpy = x1[1] - x0[1]
-    dvx = x1[2] - x0[2]
-    dvy = x1[3] - x0[3]
+    return _bound_scalar(x0[0], x0[1], x0[2], x0[3], x1[0], x1[1], x1[2], x1[3], sqrt_r, a_coef)
+
+
+@njit(inline="always")
+def _bound_scalar(x0, y0, vx0, vy0, x1, y1, vx1, vy1, sqrt_r, a_coef):
+    """:func:`cost_lower_bound` on scalars (no array views in the index's inner loop)."""
+    dpx = x1 - x0
+    dpy = y1 - y0
+    dvx = vx1 - vx0
+    dvy = vy1 - vy0
     q = dvx * dvx + dvy * dvy
     d2 = dpx * dpx + dpy * dpy
     if d2 == 0.0:
         return 2.0 * sqrt_r * math.sqrt(q)
     d = math.sqrt(d2)
-    vbx = 0.5 * (x0[2] + x1[2])
-    vby = 0.5 * (x0[3] + x1[3])
+    vbx = 0.5 * (vx0 + vx1)
+    vby = 0.5 * (vy0 + vy1)
     b = (vbx * dpx + vby * dpy) / d
     if b < 0.0:
         b = 0.0
@@ -244,6 +336,15 @@ def cost_lower_bound(x0, x1, sqrt_r, a_coef):
         if lb > best:
             best = lb
     return best
+
+
+@njit(inline="always")
+def _node_bound(xt, i, x, backward, sqrt_r, a_coef):
+    """:func:`cost_lower_bound` between node ``i`` (from the structure of arrays ``xt``)
+    and ``x``: from the node to ``x`` when ``backward``, else from ``x`` to the node."""
+    if backward:
+        return _bound_scalar(xt[0, i], xt[1, i], xt[2, i], xt[3, i], x[0], x[1], x[2], x[3], sqrt_r, a_coef)
+    return _bound_scalar(x[0], x[1], x[2], x[3], xt[0, i], xt[1, i], xt[2, i], xt[3, i], sqrt_r, a_coef)
 
 
 @njit
@@ -340,58 +441,355 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
     (``backward``: candidate parents of ``x``) or ``c*(x, q)`` (candidate children):
     exact k-nearest in the cost metric, given the lower bounds ``lb`` of those costs.
 
-    The nodes are counting-sorted into :data:`N_BUCKETS` buckets of the bound, of width
-    ``guess[g] / BUCKETS_PER_GUESS`` (``guess[g]``: the previous query's ``k``-th cost;
-    the last bucket takes the rest), and visited bucket by bucket, so nearly in rising
-    order of the bound. The exact solve runs only where the bound is below the current
-    ``k``-th best, and the walk stops at the first bucket that starts above it. Fills
-    ``scratch.keys`` (edge costs, ascending), ``idx``, ``taus`` and returns the count.
+    One pass collects the nodes whose bound is below ``cut = GUESS_MARGIN guess[g]``
+    (``guess[g]``: the previous query's ``k``-th cost), typically 1-3 % of them; they are
+    counting-sorted into :data:`N_BUCKETS` buckets of the bound over ``[0, cut)`` and
+    visited bucket by bucket, so nearly in rising order of the bound. The exact solve
+    runs only where the bound is below the current ``k``-th best, and the walk stops at
+    the first bucket that starts above it. If the ``k``-th best then exceeds ``cut`` (the
+    guess was low), the nodes left out are tried too. Fills ``scratch.keys`` (edge costs,
+    ascending), ``idx``, ``taus`` and returns the count.
     """
     keys = scratch.keys
     order = scratch.order
+    cand = scratch.cand
     bucket = scratch.bucket
     guess = tree.guess
     count = 0
     m = n - first
-    width = guess[g] / BUCKETS_PER_GUESS
-    if not width > 0.0 or m <= k + 1:
+    cut = guess[g] * GUESS_MARGIN
+    if not cut > 0.0 or m <= k + 1:
         # Small tree or no guess yet: every node is a candidate anyway.
         for i in range(first, n):
             if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
                 continue
             count = _solve_into(tree, scratch, i, x, backward, r, k, count)
     else:
-        inv = 1.0 / width
-        for b in range(N_BUCKETS + 2):
-            bucket[b] = 0
-        for i in range(first, n):
-            v = lb[i] * inv
-            b = N_BUCKETS if not v < N_BUCKETS else int(v)
-            bucket[b + 1] += 1
-        for b in range(N_BUCKETS + 1):
-            bucket[b + 1] += bucket[b]
-        # bucket[b] is now the start of bucket b; scatter, advancing bucket[b] to its end.
-        for i in range(first, n):
-            v = lb[i] * inv
-            b = N_BUCKETS if not v < N_BUCKETS else int(v)
-            order[bucket[b]] = i
-            bucket[b] += 1
-        start = 0
-        for b in range(N_BUCKETS + 1):
-            if count == k and b * width * LB_SLACK >= keys[k - 1]:
-                break
-            for j in range(start, bucket[b]):
-                i = order[j]
-                if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
-                    continue
-                count = _solve_into(tree, scratch, i, x, backward, r, k, count)
-            start = bucket[b]
+        lo = 0.0
+        for _ in range(GUESS_ROUNDS):
+            count = _nearest_band(tree, scratch, first, n, x, backward, r, k, lb, lo, cut, count)
+            if count == k and keys[k - 1] <= cut * LB_SLACK:
+                break  # every node left has a bound, and so a cost, above the k-th best
+            lo = cut
+            cut *= 2.0
+        else:
+            # Still short of the k-th best: the nodes left out, unordered.
+            for i in range(first, n):
+                if not lb[i] < lo and not (count == k and lb[i] * LB_SLACK >= keys[k - 1]):
+                    count = _solve_into(tree, scratch, i, x, backward, r, k, count)
     if count == k:
         guess[g] = keys[k - 1]
     return count
 
 
 @njit
+def _nearest_band(tree, scratch, first, n, x, backward, r, k, lb, lo, hi, count):
+    """One round of :func:`nearest`: the nodes with ``lo <= lb < hi``, counting-sorted
+    into :data:`N_BUCKETS` buckets of the bound and solved bucket by bucket."""
+    keys = scratch.keys
+    order = scratch.order
+    cand = scratch.cand
+    bucket = scratch.bucket
+    c = 0
+    for i in range(first, n):
+        v = lb[i]
+        if v < hi and not v < lo:
+            cand[c] = i
+            c += 1
+    width = (hi - lo) / N_BUCKETS
+    inv = 1.0 / width
+    for b in range(N_BUCKETS + 1):
+        bucket[b] = 0
+    for j in range(c):
+        bucket[min(int((lb[cand[j]] - lo) * inv), N_BUCKETS - 1) + 1] += 1
+    for b in range(N_BUCKETS):
+        bucket[b + 1] += bucket[b]
+    # bucket[b] is now the start of bucket b; scatter, advancing bucket[b] to its end.
+    for j in range(c):
+        i = cand[j]
+        b = min(int((lb[i] - lo) * inv), N_BUCKETS - 1)
+        order[bucket[b]] = i
+        bucket[b] += 1
+    start = 0
+    for b in range(N_BUCKETS):
+        if count == k and (lo + b * width) * LB_SLACK >= keys[k - 1]:
+            break
+        for j in range(start, bucket[b]):
+            i = order[j]
+            if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
+                continue
+            count = _solve_into(tree, scratch, i, x, backward, r, k, count)
+        start = bucket[b]
+    return count
+
+
+@njit(inline="always")
+def _widen(box, xt, i):
+    for d in range(4):
+        v = xt[d, i]
+        if v < box[d]:
+            box[d] = v
+        if v > box[4 + d]:
+            box[4 + d] = v
+
+
+@njit
+def index_insert(index, xt, i, vel_weight):
+    """Insert tree slot ``i`` (state ``xt[:, i]``) into the k-d :class:`Index`.
+
+    Down to a leaf by the split values, widening every box on the way. A full leaf
+    splits at the median of its widest axis (velocities weighted by ``vel_weight``
+    [m per m/s]) into two leaves. Which side a state goes to only matters for speed: the
+    boxes always bound exactly what is below them.
+    """
+    box = index.box
+    child = index.child
+    j = 0
+    while child[j] >= 0:
+        _widen(box[j], xt, i)
+        j = child[j] + (0 if xt[index.axis[j], i] < index.split[j] else 1)
+    _widen(box[j], xt, i)
+    items = index.items
+    cnt = index.count[j]
+    if cnt < INDEX_LEAF:
+        items[j, cnt] = i
+        index.count[j] = cnt + 1
+        return
+    ax = 0
+    widest = -1.0
+    for d in range(4):
+        spread = (box[j, 4 + d] - box[j, d]) * (1.0 if d < 2 else vel_weight)
+        if spread > widest:
+            widest = spread
+            ax = d
+    # The leaf's states and the new one, sorted along ax (insertion sort, INDEX_LEAF + 1).
+    order = np.empty(INDEX_LEAF + 1, dtype=np.int64)
+    for m in range(INDEX_LEAF + 1):
+        q = items[j, m] if m < INDEX_LEAF else i
+        v = xt[ax, q]
+        p = m
+        while p > 0 and xt[ax, order[p - 1]] > v:
+            order[p] = order[p - 1]
+            p -= 1
+        order[p] = q
+    half = (INDEX_LEAF + 1) // 2
+    left = index.meta[0]
+    index.meta[0] = left + 2
+    child[j] = left
+    index.axis[j] = ax
+    index.split[j] = xt[ax, order[half]]
+    index.count[j] = 0
+    for side in range(2):
+        c = left + side
+        lo = 0 if side == 0 else half
+        hi = half if side == 0 else INDEX_LEAF + 1
+        for d in range(4):
+            box[c, d] = math.inf
+            box[c, 4 + d] = -math.inf
+        for m in range(lo, hi):
+            items[c, m - lo] = order[m]
+            _widen(box[c], xt, order[m])
+        index.count[c] = hi - lo
+        child[c] = -1
+
+
+@njit
+def index_catch_up(index, xt, n, r):
+    """Insert the tree slots ``meta[1] .. n - 1`` not yet in the index."""
+    w = VEL_SPLIT_WEIGHT * math.sqrt(r)
+    for i in range(index.meta[1], n):
+        index_insert(index, xt, i, w)
+    if n > index.meta[1]:
+        index.meta[1] = n
+
+
+@njit(inline="always")
+def _gap(lo, hi, value):
+    """Distance from ``value`` to the interval ``[lo, hi]``."""
+    return lo - value if value < lo else (value - hi if value > hi else 0.0)
+
+
+@njit(inline="always")
+def _interval_bound(ta, tb, dlx, dhx, dly, dhy, mlx, mhx, mly, mhy, av, ae):
+    """``τa + (av + ae |e|²_min) / ...`` over ``τ`` in ``[ta, tb]`` (see :func:`box_bound`)."""
+    # e over the box and [ta, tb]: [dl - max(τ mh), dh - min(τ ml)], per axis.
+    elo = dlx - max(ta * mhx, tb * mhx)
+    ehi = dhx - min(ta * mlx, tb * mlx)
+    gx = elo if elo > 0.0 else (-ehi if ehi < 0.0 else 0.0)
+    elo = dly - max(ta * mhy, tb * mhy)
+    ehi = dhy - min(ta * mly, tb * mly)
+    gy = elo if elo > 0.0 else (-ehi if ehi < 0.0 else 0.0)
+    return ta + (av + ae * (gx * gx + gy * gy) / (tb * tb)) / tb
+
+
+@njit(inline="always")
+def box_bound(index, j, x, backward, r, limit):
+    r"""Lower bound on ``c*`` between every state in the box of k-d node ``j`` and ``x``
+    (``backward``: from the box to ``x``); any value ``>= limit`` means only "at least
+    ``limit``".
+
+    For a fixed duration ``τ`` the least effort is known in closed form, so
+
+    .. math:: c^* = \min_{\tau > 0} \tau + r \left(\frac{|\Delta v|^2}{\tau}
+              + \frac{12 |e(\tau)|^2}{\tau^3}\right), \qquad
+              e(\tau) = \Delta p - \tau \bar v
+
+    (the module docstring's ``e``). ``e(τ)`` is linear in ``Δp``, ``v̄`` and ``τ``, so
+    over the box and an interval ``[τa, τb]`` interval arithmetic bounds ``|e|`` from
+    below; with ``|Δv|`` bounded by the box's velocity gap, each interval gives
+    ``τa + r(|Δv|²_min/τb + 12|e|²_min/τb³)``. The bound is the least over the intervals
+    of ``Index.tau``, tried from short to long until ``τa`` passes ``limit`` or the best
+    so far. It follows the shear of the cost ball (a node far off but driving towards
+    ``x`` is near in cost), which a bound in ``|Δp|`` and ``|Δv|`` alone cannot.
+    """
+    box = index.box[j]
+    tau = index.tau
+    gvx = _gap(box[2], box[6], x[2])
+    gvy = _gap(box[3], box[7], x[3])
+    av = r * (gvx * gvx + gvy * gvy)
+    ae = 12.0 * r
+    if backward:  # Δp = x - q
+        dlx = x[0] - box[4]
+        dhx = x[0] - box[0]
+        dly = x[1] - box[5]
+        dhy = x[1] - box[1]
+    else:  # Δp = q - x
+        dlx = box[0] - x[0]
+        dhx = box[4] - x[0]
+        dly = box[1] - x[1]
+        dhy = box[5] - x[1]
+    mlx = 0.5 * (box[2] + x[2])
+    mhx = 0.5 * (box[6] + x[2])
+    mly = 0.5 * (box[3] + x[3])
+    mhy = 0.5 * (box[7] + x[3])
+    best = math.inf
+    # Coarse intervals of TAU_GROUP fine ones first; a coarse interval is refined only
+    # when its bound is below both the limit and the best so far.
+    for cm in range(0, N_TAU, TAU_GROUP):
+        ta = tau[cm]
+        if not (ta < best and ta < limit):
+            return ta if ta < best else best
+        v = _interval_bound(ta, tau[cm + TAU_GROUP], dlx, dhx, dly, dhy, mlx, mhx, mly, mhy, av, ae)
+        if not (v < best and v < limit):
+            continue
+        for m in range(cm, cm + TAU_GROUP):
+            ta = tau[m]
+            if not (ta < best and ta < limit):
+                break
+            v = _interval_bound(ta, tau[m + 1], dlx, dhx, dly, dhy, mlx, mhx, mly, mhy, av, ae)
+            if v < best:
+                best = v
+    ta = tau[N_TAU]  # beyond the last interval: c >= τ
+    return ta if ta < best else best
+
+
+@njit(inline="always")
+def _heap_push(keys, items, size, key, item):
+    """Push ``item`` with ``key`` onto the binary min-heap of ``size`` entries."""
+    j = size
+    while j > 0:
+        parent = (j - 1) >> 1
+        if not keys[parent] > key:
+            break
+        keys[j] = keys[parent]
+        items[j] = items[parent]
+        j = parent
+    keys[j] = key
+    items[j] = item
+    return size + 1
+
+
+@njit(inline="always")
+def _heap_pop(keys, items, size):
+    """Remove the smallest entry of the min-heap of ``size`` entries; returns the new size."""
+    size -= 1
+    key = keys[size]
+    item = items[size]
+    j = 0
+    while True:
+        c = 2 * j + 1
+        if c >= size:
+            break
+        if c + 1 < size and keys[c + 1] < keys[c]:
+            c += 1
+        if not keys[c] < key:
+            break
+        keys[j] = keys[c]
+        items[j] = items[c]
+        j = c
+    keys[j] = key
+    items[j] = item
+    return size
+
+
+@njit
+def nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g):
+    """:func:`nearest` through the k-d :class:`Index`: the same ``k`` nodes (exact), for
+    slots ``first .. n - 1`` (all indexed), without a pass over all of them.
+
+    Best first: a queue holds k-d nodes keyed by :func:`box_bound` and single states
+    keyed by :func:`cost_lower_bound`. A popped k-d node queues its halves, or the states
+    of a leaf; a popped state is solved exactly, so solves go in rising order of the
+    bound as in :func:`nearest`. The search stops when the smallest key is not below the
+    current ``k``-th best: every node left has a bound, and so a cost, at least that
+    large. Only keys below it are queued. Fills ``scratch.keys``, ``idx``, ``taus`` and
+    returns the count.
+    """
+    xt = tree.xt
+    keys = scratch.keys
+    hk = index.heap_key
+    hi_ = index.heap_item
+    counters = tree.counters
+    sqrt_r = math.sqrt(r)
+    a_coef = 3.0 / (32.0 * sqrt_r)
+    inv_slack = 1.0 / LB_SLACK
+    count = 0
+    size = _heap_push(hk, hi_, 0, 0.0, 0)
+    thr = math.inf
+    while size > 0:
+        if not hk[0] < thr:
+            break
+        j = hi_[0]
+        size = _heap_pop(hk, hi_, size)
+        if j < 0:
+            count = _solve_into(tree, scratch, -j - 1, x, backward, r, k, count)
+            if count == k:
+                thr = keys[k - 1] * inv_slack
+            continue
+        c = index.child[j]
+        if c < 0:
+            cnt = index.count[j]
+            counters[INDEX_STATES] += cnt
+            for m in range(cnt):
+                i = index.items[j, m]
+                if i < first or i >= n:
+                    continue
+                lb = _node_bound(xt, i, x, backward, sqrt_r, a_coef)
+                if lb < thr:
+                    size = _heap_push(hk, hi_, size, lb, -i - 1)
+            continue
+        counters[INDEX_BOXES] += 2
+        for cc in range(c, c + 2):
+            b = box_bound(index, cc, x, backward, r, thr)
+            if b < thr:
+                size = _heap_push(hk, hi_, size, b, cc)
+    if count == k:
+        tree.guess[g] = keys[k - 1]
+    return count
+
+
+@njit
+def _neighbors(tree, scratch, index, first, n, x, backward, r, k, g, lb):
+    """The ``k`` nearest (see :func:`nearest`): through the index in a large tree, by the
+    bounds ``lb`` of the linear pass in a small one."""
+    if n > INDEX_MIN_NODES:
+        return nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g)
+    return nearest(tree, scratch, first, n, x, backward, r, k, lb, g)
+
+
+# Inlined, like edge_is_free: the records would cost a reference-count update per array
+# on every call, and this runs ~100 times per query.
+@njit(inline="always")
 def _solve_into(tree, scratch, i, x, backward, r, k, count):
     """Exact ``c*`` between node ``i`` and ``x`` into the top-``k`` lists."""
     if backward:
@@ -593,7 +991,7 @@ def subtree_free_when_shifted(tree, node, t_node, tnew, world):
 
 
 @njit
-def connect_goal(tree, scratch, goal_slot, fp, k, world):
+def connect_goal(tree, scratch, index, goal_slot, fp, k, world):
     """A goal sample ("direct sampling"): give the goal the cheapest free parent among its
     ``k`` nearest nodes if that beats its current cost. Adds no node."""
     r = fp[FP_R]
@@ -601,8 +999,9 @@ def connect_goal(tree, scratch, goal_slot, fp, k, world):
     a_coef = 3.0 / (32.0 * sqrt_r)
     n = tree.counters[N_NODES]
     goal = tree.xs[goal_slot]
-    lower_bounds(tree.xt, n, goal, sqrt_r, a_coef, scratch.lb, scratch.lb2)
-    count = nearest(tree, scratch, 0, n, goal, True, r, k, scratch.lb, 2)
+    if n <= INDEX_MIN_NODES:
+        lower_bounds(tree.xt, n, goal, sqrt_r, a_coef, scratch.lb, scratch.lb2)
+    count = _neighbors(tree, scratch, index, 0, n, goal, True, r, k, 2, scratch.lb)
     j = choose_parent(tree, scratch, goal, count, tree.nf[C, goal_slot], fp, world)
     if j >= 0:
         if tree.ni[PARENT, goal_slot] >= 0:
@@ -613,7 +1012,7 @@ def connect_goal(tree, scratch, goal_slot, fp, k, world):
 
 
 @njit
-def insert_state(tree, scratch, x, goal_slot, fp, k, world):
+def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
     """One iteration of Algorithm 1 for the state ``x``: choose a parent lazily, add the
     node, rewire its neighbours and the goal through it (lines 5-16).
 
@@ -633,8 +1032,9 @@ def insert_state(tree, scratch, x, goal_slot, fp, k, world):
     sqrt_r = math.sqrt(r)
     a_coef = 3.0 / (32.0 * sqrt_r)
     n = counters[N_NODES]
-    lower_bounds(tree.xt, n, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
-    count = nearest(tree, scratch, 0, n, x, True, r, k, scratch.lb, 0)
+    if n <= INDEX_MIN_NODES:
+        lower_bounds(tree.xt, n, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
+    count = _neighbors(tree, scratch, index, 0, n, x, True, r, k, 0, scratch.lb)
     j = choose_parent(tree, scratch, x, count, math.inf, fp, world)
     if j < 0:
         counters[REJECTED] += 1
@@ -651,7 +1051,7 @@ def insert_state(tree, scratch, x, goal_slot, fp, k, world):
     xn = xs[new]
 
     # Rewire (lines 9-14): neighbours q for which going through `new` is cheaper.
-    count = nearest(tree, scratch, 1, n, xn, False, r, k, scratch.lb2, 1)
+    count = _neighbors(tree, scratch, index, 1, n, xn, False, r, k, 1, scratch.lb2)
     for j in range(count):
         q = idx[j]
         if not nf[C, new] + keys[j] < nf[C, q]:
@@ -680,7 +1080,7 @@ def insert_state(tree, scratch, x, goal_slot, fp, k, world):
 
 
 @njit
-def grow(tree, scratch, world, fp, tree_size, samples, is_goal, seeds, max_iters):
+def grow(tree, scratch, index, world, fp, tree_size, samples, is_goal, seeds, max_iters):
     """Run up to ``max_iters`` iterations of Algorithm 1's loop (lines 3-16).
 
     Seeds (waypoints of a previous plan) are inserted first, then the pre-drawn
@@ -701,6 +1101,8 @@ def grow(tree, scratch, world, fp, tree_size, samples, is_goal, seeds, max_iters
             return NEED_SPACE
         k = math.ceil(k_factor * math.log(n + 1.0))
         k = max(1, min(k, MAX_NEIGHBORS))
+        if n > INDEX_MIN_NODES:
+            index_catch_up(index, tree.xt, n, fp[FP_R])
         # One call site per step keeps the compiled code (and the compile time) small.
         goal_sample = False
         if counters[SEED_POS] < seeds.shape[0]:
@@ -715,9 +1117,9 @@ def grow(tree, scratch, world, fp, tree_size, samples, is_goal, seeds, max_iters
             goal_sample = is_goal[pos]
         if goal_sample:
             counters[GOAL_SAMPLES] += 1
-            connect_goal(tree, scratch, goal_slot, fp, k, world)
+            connect_goal(tree, scratch, index, goal_slot, fp, k, world)
         else:
-            insert_state(tree, scratch, x, goal_slot, fp, k, world)
+            insert_state(tree, scratch, index, x, goal_slot, fp, k, world)
         counters[ITER] += 1
         if counters[FIRST_SOLUTION] < 0 and tree.ni[PARENT, goal_slot] >= 0:
             counters[FIRST_SOLUTION] = counters[ITER]

@@ -215,6 +215,7 @@ class _Run:
         cap = min(config.tree_size, INITIAL_CAPACITY) + 1
         self.kt = K.new_tree(cap)
         self.scratch = K.new_scratch(cap)
+        self.index = K.new_index(cap)  # built by the kernels once the tree is large
         kt = self.kt
         kt.xs[0] = start
         kt.xt[:, 0] = start
@@ -259,6 +260,7 @@ class _Run:
         cap = min(2 * (self.kt.xs.shape[0] - 1), self.config.tree_size) + 1
         self.kt = K.grown_tree(self.kt, cap)
         self.scratch = K.new_scratch(cap)
+        self.index = K.new_index(cap)  # rebuilt at the next query
 
     @property
     def goal_reached(self) -> bool:
@@ -388,7 +390,9 @@ class _Run:
             chunk = min(cfg.chunk_iterations, cap - int(c[K.ITER]))
             if cap_term is not None:
                 chunk = min(chunk, cap_term - int(c[K.ITER]))
-            code = K.grow(self.kt, self.scratch, self.packed, self.fp, cfg.tree_size, samples, is_goal, seeds, chunk)
+            code = K.grow(
+                self.kt, self.scratch, self.index, self.packed, self.fp, cfg.tree_size, samples, is_goal, seeds, chunk
+            )
             if code == K.NEED_SAMPLES:
                 samples, is_goal = self._draw(gen)
                 c[K.RAND_POS] = 0
