@@ -90,7 +90,7 @@ REJECTED = 8  # samples with no free parent
 GOAL_SAMPLES = 9  # goal samples drawn
 FIRST_SOLUTION = 10  # iteration at which the goal was first reached (-1: not yet)
 LIMIT_FITTED = 11  # candidate edges stretched to fit the hard limits
-INDEX_BOXES = 12  # k-d boxes whose bound an indexed query computed
+INDEX_BOXES = 12  # blocks whose full box bound an indexed query computed
 INDEX_STATES = 13  # states whose bound an indexed query computed
 N_COUNTERS = 14
 
@@ -113,9 +113,15 @@ NEED_SPACE = 3
 #: are exact, so the switch changes no plan.
 INDEX_MIN_NODES = 1024
 
-#: States per k-d leaf [-]: small leaves give tight boxes; a leaf's states are bounded
-#: one by one (:func:`cost_lower_bound`), which is cheap next to a box bound.
-INDEX_LEAF = 16
+#: States per block of the :class:`Index` [-]: small blocks have tight boxes, large ones
+#: make the coarse pass over all blocks (:func:`block_bounds`) short.
+INDEX_BLOCK = 16
+
+#: The index is rebuilt when more than this fraction of the nodes [-] (and more than
+#: INDEX_PENDING_MIN) are pending, i.e. added since the last build and bounded one by one
+#: in every query: a rebuild costs O(n log n), so each node pays O(log n) for it.
+INDEX_PENDING = 1.0 / 16.0
+INDEX_PENDING_MIN = 64
 
 #: Weight [m per m/s] of a velocity spread against a position spread when a k-d split
 #: picks its axis, times ``sqrt(r)``: ``2 sqrt(r) |Δv|`` is the velocity term of the bound.
@@ -130,6 +136,10 @@ TAU_RATIO = 1.2
 N_TAU = 40
 #: Fine intervals per coarse one: far boxes are rejected on the coarse intervals alone.
 TAU_GROUP = 4
+#: Interval edges [s] of the pass over all blocks (:func:`block_bounds`): few and wide,
+#: so that it is cheap; past the last edge the bound is that edge (the k-th neighbour's
+#: cost is ~3-6 in a tree of thousands of nodes, so that rarely binds).
+TAU_COARSE = (0.0, 0.05, 0.1, 0.2, 0.4, 0.8, 1.6, 3.2, 6.4, 12.8)
 
 #: Cap on ``k``, the neighbours per query: the sizes of the candidate lists in
 #: :class:`Scratch` (at ``neighbor_factor = 4`` it binds only past 9 million nodes).
@@ -217,56 +227,56 @@ def new_scratch(cap: int) -> Scratch:
 
 
 class Index(NamedTuple):
-    """A bucketed k-d tree over the node states ``(x, y, vx, vy)`` for exact k-nearest
-    queries in the cost metric that open only the boxes near the query
-    (:func:`nearest_indexed`).
+    """Blocks of nearby node states for exact k-nearest queries in the cost metric that
+    open only the blocks near the query (:func:`nearest_indexed`).
 
-    Nodes are inserted one by one as the tree gets them (:func:`index_insert`): down to
-    a leaf, widening the boxes on the way; a full leaf (:data:`INDEX_LEAF` states) splits
-    at the median of its widest axis. The samples are independent and uniform, so the
-    k-d tree stays balanced without rebuilding. k-d node ``j`` has ``box[j]`` (8,)
-    (``min x, y, vx, vy, max x, y, vx, vy`` of the states below it) and children
-    ``child[j]``, ``child[j] + 1`` split at ``split[j]`` on axis ``axis[j]``, or
-    ``child[j] = -1`` and ``count[j]`` slots in ``items[j]``. ``meta`` holds the
-    number of k-d nodes and of indexed tree slots (always a prefix ``0 .. m - 1``);
-    ``heap_key``, ``heap_item`` are the best-first queue; ``tau`` (N_TAU + 1,) the
-    interval edges of :func:`box_bound`.
+    A k-d partition (:func:`index_build`) of slots ``0 .. n_indexed - 1`` into blocks of
+    at most :data:`INDEX_BLOCK` states: block ``b`` holds positions ``blo[b] ..
+    blo[b + 1] - 1`` of ``perm`` (tree slots), whose states ``pxt`` (4, cap) stores in
+    that order, so a block is a contiguous run for the vectorised bound pass.
+    ``bbox`` (8, blocks) holds each block's box (``min x, y, vx, vy, max x, y, vx, vy``)
+    as a structure of arrays, so the coarse pass over all boxes vectorises too, and
+    ``bkey``, ``bkey2`` its coarse bounds for the two query directions (on the interval
+    edges ``coarse``). Nodes never move
+    and a new one takes the next slot, so the nodes added since the last build (the
+    *pending* ones) are slots ``n_indexed ..``, bounded as one more block; the index is
+    rebuilt when they exceed :data:`INDEX_PENDING` of the tree. ``meta`` holds
+    ``n_indexed`` and the number of blocks; ``heap_key``, ``heap_item`` are the
+    best-first queue; ``tau`` (N_TAU + 1,) the interval edges of :func:`box_bound`.
     """
 
-    box: np.ndarray
-    child: np.ndarray
-    axis: np.ndarray
-    split: np.ndarray
-    count: np.ndarray
-    items: np.ndarray
+    perm: np.ndarray
+    pxt: np.ndarray
+    blo: np.ndarray
+    bbox: np.ndarray
+    bkey: np.ndarray
+    bkey2: np.ndarray
     meta: np.ndarray
     heap_key: np.ndarray
     heap_item: np.ndarray
     tau: np.ndarray
+    coarse: np.ndarray
 
 
 def new_index(cap: int) -> Index:
-    """An empty index for a tree of ``cap`` slots (filled by the kernels)."""
+    """An empty index for a tree of ``cap`` slots (built by the kernels once needed)."""
     tau = np.empty(N_TAU + 1)
     tau[0] = 0.0
     tau[1:] = TAU_FIRST * TAU_RATIO ** np.arange(N_TAU)
-    # Every leaf but a lone root holds at least INDEX_LEAF / 2 states.
-    m = 4 * (cap // INDEX_LEAF) + 4
-    q = m + cap + 8  # the queue: k-d nodes and states, each at most once
-    box = np.empty((m, 8))
-    box[:, :4] = np.inf
-    box[:, 4:] = -np.inf
+    nb = 2 * (cap // INDEX_BLOCK) + 2  # median splits leave every block over half full
+    q = nb + cap + 8  # the queue: blocks (twice, coarse then fine) and states
     return Index(
-        box=box,
-        child=np.full(m, -1, dtype=np.int64),
-        axis=np.zeros(m, dtype=np.int64),
-        split=np.zeros(m),
-        count=np.zeros(m, dtype=np.int64),
-        items=np.zeros((m, INDEX_LEAF), dtype=np.int64),
-        meta=np.array([1, 0], dtype=np.int64),
-        heap_key=np.empty(q),
-        heap_item=np.empty(q, dtype=np.int64),
+        perm=np.zeros(cap, dtype=np.int64),
+        pxt=np.zeros((4, cap)),
+        blo=np.zeros(nb + 1, dtype=np.int64),
+        bbox=np.zeros((8, nb)),
+        bkey=np.zeros(nb),
+        bkey2=np.zeros(nb),
+        meta=np.zeros(2, dtype=np.int64),
+        heap_key=np.empty(q + nb),
+        heap_item=np.empty(q + nb, dtype=np.int64),
         tau=tau,
+        coarse=np.array(TAU_COARSE),
     )
 
 
@@ -367,7 +377,13 @@ def _insert_sorted(keys, idx, taus, count, k, key, i, tau):
 @njit
 def lower_bounds(xt, n, x, sqrt_r, a_coef, lb_to, lb_from):
     """:func:`cost_lower_bound` from every node to ``x`` (``lb_to``) and from ``x`` to every
-    node (``lb_from``), slots ``0..n-1``, in one pass.
+    node (``lb_from``), slots ``0..n-1``, in one pass (:func:`bounds_span`)."""
+    bounds_span(xt, 0, n, x, sqrt_r, a_coef, lb_to, lb_from)
+
+
+@njit
+def bounds_span(xt, lo, hi, x, sqrt_r, a_coef, lb_to, lb_from):
+    """:func:`lower_bounds` for slots ``lo .. hi - 1``.
 
     ``xt`` is the structure-of-arrays copy (4, cap) of the node states, so the loop is
     branch-free and vectorises; both directions share all terms but the along-track
@@ -390,7 +406,7 @@ def lower_bounds(xt, n, x, sqrt_r, a_coef, lb_to, lb_from):
     s1 = math.sqrt(0.75)
     s2 = math.sqrt(0.5)
     s3 = 0.5
-    for i in range(n):
+    for i in range(lo, hi):
         dpx = x1 - X[i]
         dpy = y1 - Y[i]
         dvx = vx1 - VX[i]
@@ -451,9 +467,6 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
     ascending), ``idx``, ``taus`` and returns the count.
     """
     keys = scratch.keys
-    order = scratch.order
-    cand = scratch.cand
-    bucket = scratch.bucket
     guess = tree.guess
     count = 0
     m = n - first
@@ -523,84 +536,156 @@ def _nearest_band(tree, scratch, first, n, x, backward, r, k, lb, lo, hi, count)
     return count
 
 
-@njit(inline="always")
-def _widen(box, xt, i):
-    for d in range(4):
-        v = xt[d, i]
-        if v < box[d]:
-            box[d] = v
-        if v > box[4 + d]:
-            box[4 + d] = v
+@njit
+def _select(perm, lo, hi, nth, xt, ax):
+    """Reorder ``perm[lo:hi]`` so that ``perm[nth]`` has the ``nth`` smallest
+    ``xt[ax, :]``, none before it larger and none after it smaller (Hoare's quickselect)."""
+    while hi - lo > 1:
+        pivot = xt[ax, perm[(lo + hi) // 2]]
+        i = lo
+        j = hi - 1
+        while i <= j:
+            while xt[ax, perm[i]] < pivot:
+                i += 1
+            while xt[ax, perm[j]] > pivot:
+                j -= 1
+            if i <= j:
+                t = perm[i]
+                perm[i] = perm[j]
+                perm[j] = t
+                i += 1
+                j -= 1
+        if nth <= j:
+            hi = j + 1
+        elif nth >= i:
+            lo = i
+        else:
+            return
 
 
 @njit
-def index_insert(index, xt, i, vel_weight):
-    """Insert tree slot ``i`` (state ``xt[:, i]``) into the k-d :class:`Index`.
+def index_build(index, xt, n, vel_weight):
+    """Rebuild the blocks over slots ``0 .. n - 1``: split ranges at the median of the
+    axis of widest spread (velocities weighted by ``vel_weight`` [m per m/s]) until
+    each holds at most :data:`INDEX_BLOCK` states; returns the number of blocks.
 
-    Down to a leaf by the split values, widening every box on the way. A full leaf
-    splits at the median of its widest axis (velocities weighted by ``vel_weight``
-    [m per m/s]) into two leaves. Which side a state goes to only matters for speed: the
-    boxes always bound exactly what is below them.
+    Depth first, left half first, so the blocks come out in ``perm`` order.
     """
-    box = index.box
-    child = index.child
-    j = 0
-    while child[j] >= 0:
-        _widen(box[j], xt, i)
-        j = child[j] + (0 if xt[index.axis[j], i] < index.split[j] else 1)
-    _widen(box[j], xt, i)
-    items = index.items
-    cnt = index.count[j]
-    if cnt < INDEX_LEAF:
-        items[j, cnt] = i
-        index.count[j] = cnt + 1
-        return
-    ax = 0
-    widest = -1.0
-    for d in range(4):
-        spread = (box[j, 4 + d] - box[j, d]) * (1.0 if d < 2 else vel_weight)
-        if spread > widest:
-            widest = spread
-            ax = d
-    # The leaf's states and the new one, sorted along ax (insertion sort, INDEX_LEAF + 1).
-    order = np.empty(INDEX_LEAF + 1, dtype=np.int64)
-    for m in range(INDEX_LEAF + 1):
-        q = items[j, m] if m < INDEX_LEAF else i
-        v = xt[ax, q]
-        p = m
-        while p > 0 and xt[ax, order[p - 1]] > v:
-            order[p] = order[p - 1]
-            p -= 1
-        order[p] = q
-    half = (INDEX_LEAF + 1) // 2
-    left = index.meta[0]
-    index.meta[0] = left + 2
-    child[j] = left
-    index.axis[j] = ax
-    index.split[j] = xt[ax, order[half]]
-    index.count[j] = 0
-    for side in range(2):
-        c = left + side
-        lo = 0 if side == 0 else half
-        hi = half if side == 0 else INDEX_LEAF + 1
+    perm = index.perm
+    for i in range(n):
+        perm[i] = i
+    stack = np.empty(128, dtype=np.int64)  # (lo, hi) pairs; depth <= log2(n) + 1
+    stack[0] = 0
+    stack[1] = n
+    top = 2
+    nb = 0
+    box = np.empty(8)
+    while top > 0:
+        top -= 2
+        lo = stack[top]
+        hi = stack[top + 1]
         for d in range(4):
-            box[c, d] = math.inf
-            box[c, 4 + d] = -math.inf
+            box[d] = math.inf
+            box[4 + d] = -math.inf
         for m in range(lo, hi):
-            items[c, m - lo] = order[m]
-            _widen(box[c], xt, order[m])
-        index.count[c] = hi - lo
-        child[c] = -1
+            for d in range(4):
+                v = xt[d, perm[m]]
+                if v < box[d]:
+                    box[d] = v
+                if v > box[4 + d]:
+                    box[4 + d] = v
+        if hi - lo > INDEX_BLOCK:
+            ax = 0
+            widest = -1.0
+            for d in range(4):
+                spread = (box[4 + d] - box[d]) * (1.0 if d < 2 else vel_weight)
+                if spread > widest:
+                    widest = spread
+                    ax = d
+            mid = (lo + hi) // 2
+            _select(perm, lo, hi, mid, xt, ax)
+            stack[top] = mid  # right half below, left half on top: popped first
+            stack[top + 1] = hi
+            stack[top + 2] = lo
+            stack[top + 3] = mid
+            top += 4
+            continue
+        index.blo[nb] = lo
+        for d in range(8):
+            index.bbox[d, nb] = box[d]
+        nb += 1
+    index.blo[nb] = n
+    for m in range(n):
+        for d in range(4):
+            index.pxt[d, m] = xt[d, perm[m]]
+    index.meta[0] = n
+    index.meta[1] = nb
+    return nb
 
 
 @njit
-def index_catch_up(index, xt, n, r):
-    """Insert the tree slots ``meta[1] .. n - 1`` not yet in the index."""
-    w = VEL_SPLIT_WEIGHT * math.sqrt(r)
-    for i in range(index.meta[1], n):
-        index_insert(index, xt, i, w)
-    if n > index.meta[1]:
-        index.meta[1] = n
+def _refresh_index(tree, index, n, r):
+    """Rebuild the index when too many nodes are pending (amortised O(log n) each)."""
+    if n - index.meta[0] > max(INDEX_PENDING_MIN, INDEX_PENDING * n):
+        index_build(index, tree.xt, n, VEL_SPLIT_WEIGHT * math.sqrt(r))
+
+
+@njit
+def block_bounds(index, x, r):
+    """Coarse :func:`box_bound` of every block in both directions (``bkey``: from the block
+    to ``x``, ``bkey2``: from ``x``), over the few wide intervals of ``Index.coarse``.
+
+    Intervals outside, blocks inside, branch-free over the structure-of-arrays boxes, so
+    the inner loop vectorises: a few ns per block of up to :data:`INDEX_BLOCK` states.
+    """
+    nb = index.meta[1]
+    x_lo = index.bbox[0]
+    y_lo = index.bbox[1]
+    vx_lo = index.bbox[2]
+    vy_lo = index.bbox[3]
+    x_hi = index.bbox[4]
+    y_hi = index.bbox[5]
+    vx_hi = index.bbox[6]
+    vy_hi = index.bbox[7]
+    coarse = index.coarse
+    out = index.bkey
+    out2 = index.bkey2
+    x0 = x[0]
+    y0 = x[1]
+    vx = x[2]
+    vy = x[3]
+    tail = coarse[coarse.shape[0] - 1]  # beyond the last interval: c >= τ
+    for j in range(nb):
+        out[j] = tail
+        out2[j] = tail
+    for c in range(coarse.shape[0] - 1):
+        ta = coarse[c]
+        tb = coarse[c + 1]
+        inv = r / tb
+        inv3 = 12.0 * r / (tb * tb * tb)
+        for j in range(nb):
+            gvx = max(vx_lo[j] - vx, vx - vx_hi[j], 0.0)
+            gvy = max(vy_lo[j] - vy, vy - vy_hi[j], 0.0)
+            # e = Δp - τ v̄ with Δp = x - q (from the block) or q - x (from x)
+            mlx = 0.5 * (vx_lo[j] + vx)
+            mhx = 0.5 * (vx_hi[j] + vx)
+            mly = 0.5 * (vy_lo[j] + vy)
+            mhy = 0.5 * (vy_hi[j] + vy)
+            smin_x = min(ta * mlx, tb * mlx)
+            smax_x = max(ta * mhx, tb * mhx)
+            smin_y = min(ta * mly, tb * mly)
+            smax_y = max(ta * mhy, tb * mhy)
+            dlx = x0 - x_hi[j]
+            dhx = x0 - x_lo[j]
+            dly = y0 - y_hi[j]
+            dhy = y0 - y_lo[j]
+            gx = max(dlx - smax_x, smin_x - dhx, 0.0)
+            gy = max(dly - smax_y, smin_y - dhy, 0.0)
+            gx2 = max(-dhx - smax_x, smin_x + dlx, 0.0)
+            gy2 = max(-dhy - smax_y, smin_y + dly, 0.0)
+            base = ta + (gvx * gvx + gvy * gvy) * inv
+            out[j] = min(out[j], base + (gx * gx + gy * gy) * inv3)
+            out2[j] = min(out2[j], base + (gx2 * gx2 + gy2 * gy2) * inv3)
 
 
 @njit(inline="always")
@@ -624,7 +709,7 @@ def _interval_bound(ta, tb, dlx, dhx, dly, dhy, mlx, mhx, mly, mhy, av, ae):
 
 @njit(inline="always")
 def box_bound(index, j, x, backward, r, limit):
-    r"""Lower bound on ``c*`` between every state in the box of k-d node ``j`` and ``x``
+    r"""Lower bound on ``c*`` between every state in the box of block ``j`` and ``x``
     (``backward``: from the box to ``x``); any value ``>= limit`` means only "at least
     ``limit``".
 
@@ -642,26 +727,26 @@ def box_bound(index, j, x, backward, r, limit):
     so far. It follows the shear of the cost ball (a node far off but driving towards
     ``x`` is near in cost), which a bound in ``|Δp|`` and ``|Δv|`` alone cannot.
     """
-    box = index.box[j]
+    box = index.bbox
     tau = index.tau
-    gvx = _gap(box[2], box[6], x[2])
-    gvy = _gap(box[3], box[7], x[3])
+    gvx = _gap(box[2, j], box[6, j], x[2])
+    gvy = _gap(box[3, j], box[7, j], x[3])
     av = r * (gvx * gvx + gvy * gvy)
     ae = 12.0 * r
     if backward:  # Δp = x - q
-        dlx = x[0] - box[4]
-        dhx = x[0] - box[0]
-        dly = x[1] - box[5]
-        dhy = x[1] - box[1]
+        dlx = x[0] - box[4, j]
+        dhx = x[0] - box[0, j]
+        dly = x[1] - box[5, j]
+        dhy = x[1] - box[1, j]
     else:  # Δp = q - x
-        dlx = box[0] - x[0]
-        dhx = box[4] - x[0]
-        dly = box[1] - x[1]
-        dhy = box[5] - x[1]
-    mlx = 0.5 * (box[2] + x[2])
-    mhx = 0.5 * (box[6] + x[2])
-    mly = 0.5 * (box[3] + x[3])
-    mhy = 0.5 * (box[7] + x[3])
+        dlx = box[0, j] - x[0]
+        dhx = box[4, j] - x[0]
+        dly = box[1, j] - x[1]
+        dhy = box[5, j] - x[1]
+    mlx = 0.5 * (box[2, j] + x[2])
+    mhx = 0.5 * (box[6, j] + x[2])
+    mly = 0.5 * (box[3, j] + x[3])
+    mhy = 0.5 * (box[7, j] + x[3])
     best = math.inf
     # Coarse intervals of TAU_GROUP fine ones first; a coarse interval is refined only
     # when its bound is below both the limit and the best so far.
@@ -722,60 +807,134 @@ def _heap_pop(keys, items, size):
     return size
 
 
-@njit
-def nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g):
-    """:func:`nearest` through the k-d :class:`Index`: the same ``k`` nodes (exact), for
-    slots ``first .. n - 1`` (all indexed), without a pass over all of them.
+@njit(inline="always")
+def _sift_down(keys, items, size, j):
+    key = keys[j]
+    item = items[j]
+    while True:
+        c = 2 * j + 1
+        if c >= size:
+            break
+        if c + 1 < size and keys[c + 1] < keys[c]:
+            c += 1
+        if not keys[c] < key:
+            break
+        keys[j] = keys[c]
+        items[j] = items[c]
+        j = c
+    keys[j] = key
+    items[j] = item
 
-    Best first: a queue holds k-d nodes keyed by :func:`box_bound` and single states
-    keyed by :func:`cost_lower_bound`. A popped k-d node queues its halves, or the states
-    of a leaf; a popped state is solved exactly, so solves go in rising order of the
-    bound as in :func:`nearest`. The search stops when the smallest key is not below the
-    current ``k``-th best: every node left has a bound, and so a cost, at least that
-    large. Only keys below it are queued. Fills ``scratch.keys``, ``idx``, ``taus`` and
-    returns the count.
+
+@njit
+def nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g, lb):
+    """:func:`nearest` through the :class:`Index`: the same ``k`` nodes (exact), for slots
+    ``first .. n - 1``, opening only the blocks near ``x``.
+
+    Needs :func:`block_bounds` and the bounds ``lb`` of the pending slots (from
+    :func:`bounds_span`) for this ``x``. Best first over one queue: blocks keyed by their
+    coarse bound, then (when popped) by their full :func:`box_bound`; the pending states
+    as one more block keyed by their least bound; single states keyed by their
+    :func:`cost_lower_bound`. A popped block queues its states, a popped state is solved
+    exactly, so solves go in rising order of the bound as in :func:`nearest`. The search
+    stops when the smallest key is not below the current ``k``-th best: every node left
+    has a bound, and so a cost, at least that large. Fills ``scratch.keys``, ``idx``,
+    ``taus`` and returns the count.
     """
-    xt = tree.xt
     keys = scratch.keys
     hk = index.heap_key
     hi_ = index.heap_item
     counters = tree.counters
+    pxt = index.pxt
+    perm = index.perm
+    blo = index.blo
+    pb = scratch.lb
+    pb2 = scratch.lb2
     sqrt_r = math.sqrt(r)
     a_coef = 3.0 / (32.0 * sqrt_r)
     inv_slack = 1.0 / LB_SLACK
+    n_indexed = index.meta[0]
+    nb = index.meta[1]
+    bkey = index.bkey if backward else index.bkey2
+    # Items: block j >= 0 with its coarse key, nb + j with its full key, 2 nb for the
+    # pending states, -1 - slot for a state. Blocks enter the queue in rounds, those with
+    # a coarse key below ``cut`` (from GUESS_MARGIN times the previous k-th cost,
+    # doubling), so the queue stays short; the search ends in the round where the k-th
+    # best is below the cut.
+    start = first if first > n_indexed else n_indexed
+    least = math.inf
+    for i in range(start, n):
+        least = min(least, lb[i])
+    cut = tree.guess[g] * GUESS_MARGIN
+    if not cut > 0.0:
+        cut = math.inf
+    lo = -math.inf
+    size = 0
     count = 0
-    size = _heap_push(hk, hi_, 0, 0.0, 0)
     thr = math.inf
-    while size > 0:
-        if not hk[0] < thr:
-            break
-        j = hi_[0]
-        size = _heap_pop(hk, hi_, size)
-        if j < 0:
-            count = _solve_into(tree, scratch, -j - 1, x, backward, r, k, count)
-            if count == k:
-                thr = keys[k - 1] * inv_slack
-            continue
-        c = index.child[j]
-        if c < 0:
-            cnt = index.count[j]
-            counters[INDEX_STATES] += cnt
-            for m in range(cnt):
-                i = index.items[j, m]
-                if i < first or i >= n:
-                    continue
-                lb = _node_bound(xt, i, x, backward, sqrt_r, a_coef)
-                if lb < thr:
-                    size = _heap_push(hk, hi_, size, lb, -i - 1)
-            continue
-        counters[INDEX_BOXES] += 2
-        for cc in range(c, c + 2):
-            b = box_bound(index, cc, x, backward, r, thr)
-            if b < thr:
-                size = _heap_push(hk, hi_, size, b, cc)
+    while True:
+        if cut >= index.coarse[index.coarse.shape[0] - 1]:
+            cut = math.inf
+        for j in range(nb):
+            v = bkey[j]
+            if v < cut and not v < lo:
+                size = _heap_push(hk, hi_, size, v, j)
+        if least < cut and not least < lo:
+            size = _heap_push(hk, hi_, size, least, 2 * nb)
+        while size > 0:
+            if not (hk[0] < thr and hk[0] < cut):
+                break
+            item = hi_[0]
+            size = _heap_pop(hk, hi_, size)
+            if item < 0:
+                count = _solve_into(tree, scratch, -item - 1, x, backward, r, k, count)
+                if count == k:
+                    thr = keys[k - 1] * inv_slack
+            elif item < nb:
+                counters[INDEX_BOXES] += 1
+                # Limited at the cut too: a block above it waits in the queue for a
+                # later round with the (valid) bound found so far.
+                b = box_bound(index, item, x, backward, r, thr if thr < cut else cut)
+                if b < thr:
+                    size = _heap_push(hk, hi_, size, b, nb + item)
+            elif item < 2 * nb:
+                j = item - nb
+                lo_m = blo[j]
+                hi_m = blo[j + 1]
+                counters[INDEX_STATES] += hi_m - lo_m
+                # The vectorised pass over the block's run of pxt (positions < n_indexed,
+                # so the pending slots' bounds in lb and lb2 stay as they are).
+                bounds_span(pxt, lo_m, hi_m, x, sqrt_r, a_coef, pb, pb2)
+                for m in range(lo_m, hi_m):
+                    i = perm[m]
+                    v = pb[m] if backward else pb2[m]
+                    if v < thr and i >= first:
+                        size = _heap_push(hk, hi_, size, v, -i - 1)
+            else:
+                for i in range(start, n):
+                    if lb[i] < thr:
+                        size = _heap_push(hk, hi_, size, lb[i], -i - 1)
+        if thr <= cut or cut == math.inf:
+            break  # every block not queued has a bound, and so a cost, above the k-th best
+        lo = cut
+        cut *= 2.0
     if count == k:
         tree.guess[g] = keys[k - 1]
     return count
+
+
+@njit
+def _prepare_bounds(tree, scratch, index, n, x, r):
+    """The bounds both neighbour queries for ``x`` need: in a small tree, every node's
+    (the linear pass); in a large one, the blocks' and the pending nodes'."""
+    sqrt_r = math.sqrt(r)
+    a_coef = 3.0 / (32.0 * sqrt_r)
+    if n <= INDEX_MIN_NODES:
+        lower_bounds(tree.xt, n, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
+        return
+    _refresh_index(tree, index, n, r)
+    block_bounds(index, x, r)
+    bounds_span(tree.xt, index.meta[0], n, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
 
 
 @njit
@@ -783,7 +942,7 @@ def _neighbors(tree, scratch, index, first, n, x, backward, r, k, g, lb):
     """The ``k`` nearest (see :func:`nearest`): through the index in a large tree, by the
     bounds ``lb`` of the linear pass in a small one."""
     if n > INDEX_MIN_NODES:
-        return nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g)
+        return nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g, lb)
     return nearest(tree, scratch, first, n, x, backward, r, k, lb, g)
 
 
@@ -995,12 +1154,9 @@ def connect_goal(tree, scratch, index, goal_slot, fp, k, world):
     """A goal sample ("direct sampling"): give the goal the cheapest free parent among its
     ``k`` nearest nodes if that beats its current cost. Adds no node."""
     r = fp[FP_R]
-    sqrt_r = math.sqrt(r)
-    a_coef = 3.0 / (32.0 * sqrt_r)
     n = tree.counters[N_NODES]
     goal = tree.xs[goal_slot]
-    if n <= INDEX_MIN_NODES:
-        lower_bounds(tree.xt, n, goal, sqrt_r, a_coef, scratch.lb, scratch.lb2)
+    _prepare_bounds(tree, scratch, index, n, goal, r)
     count = _neighbors(tree, scratch, index, 0, n, goal, True, r, k, 2, scratch.lb)
     j = choose_parent(tree, scratch, goal, count, tree.nf[C, goal_slot], fp, world)
     if j >= 0:
@@ -1029,11 +1185,8 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
     taus = scratch.taus
     cbuf = scratch.cbuf
     r = fp[FP_R]
-    sqrt_r = math.sqrt(r)
-    a_coef = 3.0 / (32.0 * sqrt_r)
     n = counters[N_NODES]
-    if n <= INDEX_MIN_NODES:
-        lower_bounds(tree.xt, n, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
+    _prepare_bounds(tree, scratch, index, n, x, r)
     count = _neighbors(tree, scratch, index, 0, n, x, True, r, k, 0, scratch.lb)
     j = choose_parent(tree, scratch, x, count, math.inf, fp, world)
     if j < 0:
@@ -1101,8 +1254,6 @@ def grow(tree, scratch, index, world, fp, tree_size, samples, is_goal, seeds, ma
             return NEED_SPACE
         k = math.ceil(k_factor * math.log(n + 1.0))
         k = max(1, min(k, MAX_NEIGHBORS))
-        if n > INDEX_MIN_NODES:
-            index_catch_up(index, tree.xt, n, fp[FP_R])
         # One call site per step keeps the compiled code (and the compile time) small.
         goal_sample = False
         if counters[SEED_POS] < seeds.shape[0]:
