@@ -75,7 +75,7 @@ def test_nearest_indexed_is_exact_knn(backward):
     scratch = K.new_scratch(len(xs) + 1)
     index = K.new_index(len(xs) + 1)
     for trial in range(40):
-        n = int(rng.integers(K.INDEX_MIN_NODES + 1, len(xs) + 1))
+        n = int(rng.integers(1000, len(xs) + 1))
         n_indexed = n - int(rng.integers(0, 300))
         if trial % 8 == 0 or index.meta[0] > n:
             K.index_build(index, tree.xt, n_indexed, K.VEL_SPLIT_WEIGHT * sqrt_r)
@@ -99,16 +99,20 @@ def test_nearest_indexed_is_exact_knn(backward):
         assert len(set(scratch.idx[:count].tolist())) == count
 
 
+@pytest.mark.parametrize("index_from", [512, None])
 @pytest.mark.parametrize("seed", sorted(RECORD))
-def test_indexed_plans_match_the_linear_pass(warm_planner, seed):
-    """3000-node plans (the index answers every query past INDEX_MIN_NODES nodes) are
-    the plans of the linear bound pass, recorded before the index existed (main at
-    06780a4): same tree, node for node."""
+def test_indexed_plans_match_the_linear_pass(warm_planner, monkeypatch, seed, index_from):
+    """3000-node plans are the plans of the linear bound pass, recorded before the index
+    existed (main at 06780a4): same tree, node for node. With ``index_from`` the index
+    answers every query past that many nodes; with None the default applies (the
+    linear pass at this size)."""
+    if index_from is not None:
+        monkeypatch.setattr(K, "INDEX_MIN_NODES", index_from)  # read by the driver per plan
     want = RECORD[seed]
     world, start, goal = scenario(2000 + int(seed))
     res = kp.plan(world, start, goal, kp.PlannerConfig(tree_size=3000, try_direct=False), rng=int(seed))
     assert res.status.value == want["status"]
-    assert res.tree_size == want["tree_size"] > K.INDEX_MIN_NODES
+    assert res.tree_size == want["tree_size"]
     assert res.cost == pytest.approx(want["cost"], rel=1e-12)
     parents = res.tree.parents.astype(np.int64)
     chain = [res.tree.goal_index]

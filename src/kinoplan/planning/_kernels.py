@@ -99,7 +99,8 @@ FP_R = 0
 FP_MAX_SPEED = 1
 FP_MAX_ACCEL = 2
 FP_K_FACTOR = 3
-N_FP = 4
+FP_INDEX_FROM = 4  # trees above this many nodes use the Index (the driver's INDEX_MIN_NODES)
+N_FP = 5
 
 # return codes of grow()
 CHUNK_DONE = 0
@@ -107,11 +108,12 @@ TREE_FULL = 1
 NEED_SAMPLES = 2
 NEED_SPACE = 3
 
-#: Trees of more than this many nodes answer neighbour queries through the k-d
-#: :class:`Index` (:func:`nearest_indexed`, sub-linear per query); smaller ones by the
-#: linear bound pass (:func:`lower_bounds`, :func:`nearest`), which is faster there. Both
-#: are exact, so the switch changes no plan.
-INDEX_MIN_NODES = 1024
+#: Trees of more than this many nodes answer neighbour queries through the
+#: :class:`Index` (:func:`nearest_indexed`); smaller ones by the linear bound pass
+#: (:func:`lower_bounds`, :func:`nearest`), which is as fast or faster there (measured:
+#: equal near 10 000 nodes, the index 1.8x faster at 30 000). Both are exact, so the switch
+#: changes no plan. The driver passes it in ``fp[FP_INDEX_FROM]``.
+INDEX_MIN_NODES = 8192
 
 #: States per block of the :class:`Index` [-]: small blocks have tight boxes, large ones
 #: make the coarse pass over all blocks (:func:`block_bounds`) short.
@@ -924,12 +926,13 @@ def nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g, lb):
 
 
 @njit
-def _prepare_bounds(tree, scratch, index, n, x, r):
+def _prepare_bounds(tree, scratch, index, n, x, fp):
     """The bounds both neighbour queries for ``x`` need: in a small tree, every node's
     (the linear pass); in a large one, the blocks' and the pending nodes'."""
+    r = fp[FP_R]
     sqrt_r = math.sqrt(r)
     a_coef = 3.0 / (32.0 * sqrt_r)
-    if n <= INDEX_MIN_NODES:
+    if not n > fp[FP_INDEX_FROM]:
         lower_bounds(tree.xt, n, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
         return
     _refresh_index(tree, index, n, r)
@@ -938,10 +941,11 @@ def _prepare_bounds(tree, scratch, index, n, x, r):
 
 
 @njit
-def _neighbors(tree, scratch, index, first, n, x, backward, r, k, g, lb):
+def _neighbors(tree, scratch, index, first, n, x, backward, fp, k, g, lb):
     """The ``k`` nearest (see :func:`nearest`): through the index in a large tree, by the
     bounds ``lb`` of the linear pass in a small one."""
-    if n > INDEX_MIN_NODES:
+    r = fp[FP_R]
+    if n > fp[FP_INDEX_FROM]:
         return nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g, lb)
     return nearest(tree, scratch, first, n, x, backward, r, k, lb, g)
 
@@ -1153,11 +1157,10 @@ def subtree_free_when_shifted(tree, node, t_node, tnew, world):
 def connect_goal(tree, scratch, index, goal_slot, fp, k, world):
     """A goal sample ("direct sampling"): give the goal the cheapest free parent among its
     ``k`` nearest nodes if that beats its current cost. Adds no node."""
-    r = fp[FP_R]
     n = tree.counters[N_NODES]
     goal = tree.xs[goal_slot]
-    _prepare_bounds(tree, scratch, index, n, goal, r)
-    count = _neighbors(tree, scratch, index, 0, n, goal, True, r, k, 2, scratch.lb)
+    _prepare_bounds(tree, scratch, index, n, goal, fp)
+    count = _neighbors(tree, scratch, index, 0, n, goal, True, fp, k, 2, scratch.lb)
     j = choose_parent(tree, scratch, goal, count, tree.nf[C, goal_slot], fp, world)
     if j >= 0:
         if tree.ni[PARENT, goal_slot] >= 0:
@@ -1186,8 +1189,8 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
     cbuf = scratch.cbuf
     r = fp[FP_R]
     n = counters[N_NODES]
-    _prepare_bounds(tree, scratch, index, n, x, r)
-    count = _neighbors(tree, scratch, index, 0, n, x, True, r, k, 0, scratch.lb)
+    _prepare_bounds(tree, scratch, index, n, x, fp)
+    count = _neighbors(tree, scratch, index, 0, n, x, True, fp, k, 0, scratch.lb)
     j = choose_parent(tree, scratch, x, count, math.inf, fp, world)
     if j < 0:
         counters[REJECTED] += 1
@@ -1204,7 +1207,7 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
     xn = xs[new]
 
     # Rewire (lines 9-14): neighbours q for which going through `new` is cheaper.
-    count = _neighbors(tree, scratch, index, 1, n, xn, False, r, k, 1, scratch.lb2)
+    count = _neighbors(tree, scratch, index, 1, n, xn, False, fp, k, 1, scratch.lb2)
     for j in range(count):
         q = idx[j]
         if not nf[C, new] + keys[j] < nf[C, q]:

@@ -209,7 +209,9 @@ class _Run:
         self.start_time = start_time
         self.t_call = t_call
         self.packed = PackedWorld(*(_readonly(a) for a in world.packed()))
-        self.fp = np.array([config.r, config.max_speed, config.max_accel, config.neighbor_factor])
+        self.fp = np.array(
+            [config.r, config.max_speed, config.max_accel, config.neighbor_factor, float(K.INDEX_MIN_NODES)]
+        )
         # Slots grow with the tree (amortised doubling), so a huge tree_size under a short
         # time budget costs only what is used.
         cap = min(config.tree_size, INITIAL_CAPACITY) + 1
