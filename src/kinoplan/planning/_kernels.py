@@ -45,13 +45,19 @@ across ``Δp`` (``D = |Δp|``, ``b = max(0, v̄·Δp/D)``, ``p = |v̄ × Δp|/D`
           + 2\sqrt{(1 - w)\, r\, (|\Delta v|^2 + 12 p^2)} \right]
 
 It is exact for rest-to-rest moves and within ~6 % of ``c*`` for the median pair of
-sampled states. The vectorised pass (:func:`lower_bounds`) costs ~10 ns per node for
-both directions, against ~100 ns per exact quartic solve (``solve_pair``); at 1000 nodes
-it leaves ~50 exact solves per neighbour query instead of 1000.
+sampled states. The vectorised pass (:func:`lower_bounds`) costs ~9 ns per node for
+both directions (of the two, one has ``b = 0``, whose terms need no division), against
+~150 ns per exact quartic solve (``solve_pair``); at 1000 nodes it leaves ~50 exact
+solves per neighbour query instead of 1000.
 
-Neighbour queries visit nodes in (nearly) rising order of this bound, by a counting sort
-into buckets scaled by the previous query's ``k``-th cost, so they stop soon after the
-``k`` nearest are found.
+Neighbour queries visit the nodes whose bound is below a cut (from the previous query's
+``k``-th cost) in (nearly) rising order of the bound, by a counting sort into buckets,
+so they stop soon after the ``k`` nearest are found.
+
+Large trees (:data:`INDEX_MIN_NODES`) answer the same queries through an
+:class:`Index`: blocks of nearby states whose boxes get a bound of their own
+(:func:`box_bound`, :func:`block_bounds`) from ``c*`` as a minimum over the duration
+``τ``, so only the blocks near the query in cost are opened. Both ways are exact.
 """
 
 from __future__ import annotations
@@ -408,6 +414,11 @@ def bounds_span(xt, lo, hi, x, sqrt_r, a_coef, lb_to, lb_from):
     s1 = math.sqrt(0.75)
     s2 = math.sqrt(0.5)
     s3 = 0.5
+    # With b = 0 the time terms 2D / sqrt(4 a D / w^(3/2)) are c_w sqrt(D): no division.
+    c1 = 2.0 / math.sqrt(a1)
+    c2 = 2.0 / math.sqrt(a2)
+    c3 = 2.0 / math.sqrt(a3)
+    c4 = 2.0 / math.sqrt(a4)
     for i in range(lo, hi):
         dpx = x1 - X[i]
         dpy = y1 - Y[i]
@@ -421,8 +432,8 @@ def bounds_span(xt, lo, hi, x, sqrt_r, a_coef, lb_to, lb_from):
         perp = (vbx * dpy - vby * dpx) * inv
         s = tsr * math.sqrt(dvx * dvx + dvy * dvy + 12.0 * perp * perp)
         dd = 2.0 * d
-        # node -> x: b = max(bs, 0)
-        b = bs if bs > 0.0 else 0.0
+        # One direction has b = |bs|, the other b = 0 (b = max(±bs, 0)).
+        b = abs(bs)
         best = s
         bw = 4.0 * b
         v = dd / (bw + math.sqrt(bw * bw + a1 * d) + TINY) + s * s1
@@ -435,22 +446,19 @@ def bounds_span(xt, lo, hi, x, sqrt_r, a_coef, lb_to, lb_from):
         best = v if v > best else best
         v = dd / (b + math.sqrt(b * b + a4 * d) + TINY)
         best = v if v > best else best
-        lb_to[i] = best
-        # x -> node: b = max(-bs, 0)
-        b = -bs if bs < 0.0 else 0.0
-        best = s
-        bw = 4.0 * b
-        v = dd / (bw + math.sqrt(bw * bw + a1 * d) + TINY) + s * s1
-        best = v if v > best else best
-        bw = 2.0 * b
-        v = dd / (bw + math.sqrt(bw * bw + a2 * d) + TINY) + s * s2
-        best = v if v > best else best
-        bw = b * (4.0 / 3.0)
-        v = dd / (bw + math.sqrt(bw * bw + a3 * d) + TINY) + s * s3
-        best = v if v > best else best
-        v = dd / (b + math.sqrt(b * b + a4 * d) + TINY)
-        best = v if v > best else best
-        lb_from[i] = best
+        rd = math.sqrt(d)
+        best0 = s
+        v = c1 * rd + s * s1
+        best0 = v if v > best0 else best0
+        v = c2 * rd + s * s2
+        best0 = v if v > best0 else best0
+        v = c3 * rd + s * s3
+        best0 = v if v > best0 else best0
+        v = c4 * rd
+        best0 = v if v > best0 else best0
+        # node -> x has b = max(bs, 0), x -> node b = max(-bs, 0).
+        lb_to[i] = best if bs > 0.0 else best0
+        lb_from[i] = best0 if bs > 0.0 else best
 
 
 @njit
