@@ -322,23 +322,17 @@ def grown_tree(tree: Tree, cap: int) -> Tree:
 def cost_lower_bound(x0, x1, sqrt_r, a_coef):
     """Cheap lower bound on ``c*(x0, x1)`` (see the module docstring): the best of the
     time-weight splits ``w`` in {0, 1/4, 1/2, 3/4, 1}."""
-    return _bound_scalar(x0[0], x0[1], x0[2], x0[3], x1[0], x1[1], x1[2], x1[3], sqrt_r, a_coef)
-
-
-@njit(inline="always")
-def _bound_scalar(x0, y0, vx0, vy0, x1, y1, vx1, vy1, sqrt_r, a_coef):
-    """:func:`cost_lower_bound` on scalars (no array views in the index's inner loop)."""
-    dpx = x1 - x0
-    dpy = y1 - y0
-    dvx = vx1 - vx0
-    dvy = vy1 - vy0
+    dpx = x1[0] - x0[0]
+    dpy = x1[1] - x0[1]
+    dvx = x1[2] - x0[2]
+    dvy = x1[3] - x0[3]
     q = dvx * dvx + dvy * dvy
     d2 = dpx * dpx + dpy * dpy
     if d2 == 0.0:
         return 2.0 * sqrt_r * math.sqrt(q)
     d = math.sqrt(d2)
-    vbx = 0.5 * (vx0 + vx1)
-    vby = 0.5 * (vy0 + vy1)
+    vbx = 0.5 * (x0[2] + x1[2])
+    vby = 0.5 * (x0[3] + x1[3])
     b = (vbx * dpx + vby * dpy) / d
     if b < 0.0:
         b = 0.0
@@ -354,15 +348,6 @@ def _bound_scalar(x0, y0, vx0, vy0, x1, y1, vx1, vy1, sqrt_r, a_coef):
         if lb > best:
             best = lb
     return best
-
-
-@njit(inline="always")
-def _node_bound(xt, i, x, backward, sqrt_r, a_coef):
-    """:func:`cost_lower_bound` between node ``i`` (from the structure of arrays ``xt``)
-    and ``x``: from the node to ``x`` when ``backward``, else from ``x`` to the node."""
-    if backward:
-        return _bound_scalar(xt[0, i], xt[1, i], xt[2, i], xt[3, i], x[0], x[1], x[2], x[3], sqrt_r, a_coef)
-    return _bound_scalar(x[0], x[1], x[2], x[3], xt[0, i], xt[1, i], xt[2, i], xt[3, i], sqrt_r, a_coef)
 
 
 @njit
@@ -720,8 +705,8 @@ def _interval_bound(ta, tb, dlx, dhx, dly, dhy, mlx, mhx, mly, mhy, av, ae):
 @njit(inline="always")
 def box_bound(index, j, x, backward, r, limit):
     r"""Lower bound on ``c*`` between every state in the box of block ``j`` and ``x``
-    (``backward``: from the box to ``x``); any value ``>= limit`` means only "at least
-    ``limit``".
+    (``backward``: from the box to ``x``), tight below ``limit`` (above it, it may be
+    looser, but is still a lower bound).
 
     For a fixed duration ``τ`` the least effort is known in closed form, so
 
@@ -734,7 +719,8 @@ def box_bound(index, j, x, backward, r, limit):
     below; with ``|Δv|`` bounded by the box's velocity gap, each interval gives
     ``τa + r(|Δv|²_min/τb + 12|e|²_min/τb³)``. The bound is the least over the intervals
     of ``Index.tau``, tried from short to long until ``τa`` passes ``limit`` or the best
-    so far. It follows the shear of the cost ball (a node far off but driving towards
+    so far, in groups of :data:`TAU_GROUP`: a group is split into its intervals only
+    where its own bound is below both. It follows the shear of the cost ball (a node far off but driving towards
     ``x`` is near in cost), which a bound in ``|Δp|`` and ``|Δv|`` alone cannot.
     """
     box = index.bbox
@@ -766,11 +752,12 @@ def box_bound(index, j, x, backward, r, limit):
             return ta if ta < best else best
         v = _interval_bound(ta, tau[cm + TAU_GROUP], dlx, dhx, dly, dhy, mlx, mhx, mly, mhy, av, ae)
         if not (v < best and v < limit):
+            best = v if v < best else best  # unrefined, the coarse bound holds
             continue
         for m in range(cm, cm + TAU_GROUP):
             ta = tau[m]
             if not (ta < best and ta < limit):
-                break
+                return ta if ta < best else best  # every interval left has τ >= ta
             v = _interval_bound(ta, tau[m + 1], dlx, dhx, dly, dhy, mlx, mhx, mly, mhy, av, ae)
             if v < best:
                 best = v
@@ -815,25 +802,6 @@ def _heap_pop(keys, items, size):
     keys[j] = key
     items[j] = item
     return size
-
-
-@njit(inline="always")
-def _sift_down(keys, items, size, j):
-    key = keys[j]
-    item = items[j]
-    while True:
-        c = 2 * j + 1
-        if c >= size:
-            break
-        if c + 1 < size and keys[c + 1] < keys[c]:
-            c += 1
-        if not keys[c] < key:
-            break
-        keys[j] = keys[c]
-        items[j] = items[c]
-        j = c
-    keys[j] = key
-    items[j] = item
 
 
 @njit
