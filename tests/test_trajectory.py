@@ -1,5 +1,7 @@
 """Trajectory: evaluation, chaining, re-timing, exact functionals."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -82,3 +84,17 @@ def test_hold():
 def test_bad_trajectories(knots, coeffs, match):
     with pytest.raises(kp.InvalidInputError, match=match):
         kp.Trajectory(knots, coeffs)
+
+
+def test_one_time_is_evaluated_exactly_like_an_array_of_times():
+    rng = np.random.default_rng(11)
+    for _ in range(100):
+        n = int(rng.integers(1, 6))
+        times = np.cumsum(rng.uniform(0.01, 2.0, n + 1))
+        traj = kp.Trajectory.from_states(rng.normal(0, 3, (n + 1, 4)), times)
+        probes = [*rng.uniform(times[0] - 1, times[-1] + 1, 10), *times, math.inf, -math.inf, int(times[0])]
+        batch = traj.state(np.array(probes, dtype=float))
+        for t, expected in zip(probes, batch):
+            assert np.array_equal(traj.state(t), expected)
+            assert np.array_equal(traj.state(np.float64(t)), expected)
+        assert np.array_equal(traj._states_at(np.asarray(probes[:10])), batch[:10])

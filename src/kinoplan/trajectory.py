@@ -269,9 +269,38 @@ class Trajectory:
 
         Times outside ``[t0, t_end]`` are clamped to it.
         """
+        if isinstance(t, (float, int)) and not isinstance(t, bool) and t == t:
+            return self._state_at(float(t))
         k, s = self._locate(t)
         pos, vel, _ = _poly_eval(self._coeffs[k], s)
         return np.concatenate([pos, vel], axis=-1)
+
+    def _states_at(self, t: np.ndarray) -> np.ndarray:
+        """:meth:`state` at finite float64 times ``t`` (n,), without the input checks (the
+        runtime's predictions read the reference at a grid of times every tick)."""
+        knots = self._knots
+        t = np.clip(t, knots[0], knots[-1])
+        k = np.clip(np.searchsorted(knots, t, side="right") - 1, 0, self._coeffs.shape[0] - 1)
+        pos, vel, _ = _poly_eval(self._coeffs[k], t - knots[k])
+        return np.concatenate([pos, vel], axis=-1)
+
+    def _state_at(self, t: float) -> np.ndarray:
+        """:meth:`state` at one time, in scalar arithmetic (the control loop asks for one
+        state several times a tick; the same operations in the same order as
+        :func:`_poly_eval`, so the same floats)."""
+        knots = self._knots
+        t = min(max(t, float(knots[0])), float(knots[-1]))
+        k = min(max(int(np.searchsorted(knots, t, side="right")) - 1, 0), self._coeffs.shape[0] - 1)
+        s = t - float(knots[k])
+        (x0, x1, x2, x3), (y0, y1, y2, y3) = self._coeffs[k].tolist()
+        return np.array(
+            [
+                x0 + s * (x1 + s * (x2 + s * x3)),
+                y0 + s * (y1 + s * (y2 + s * y3)),
+                x1 + s * (2.0 * x2 + 3.0 * s * x3),
+                y1 + s * (2.0 * y2 + 3.0 * s * y3),
+            ]
+        )
 
     def control(self, t) -> np.ndarray:
         """Acceleration input ``u`` at absolute times ``t`` (...,) -> (..., 2), clamped."""

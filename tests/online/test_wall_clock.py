@@ -99,3 +99,28 @@ def test_a_process_with_a_stopped_worker_exits_by_itself():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert "stopped" in proc.stdout
+
+
+def test_the_wall_clock_rehearses_the_tick_before_kick_off_and_leaves_no_trace():
+    import gc
+
+    from kinoplan.online import navigator as navmod
+
+    calls = []
+    real = navmod._RehearsalPlanner.__call__
+
+    def counting(self, request):
+        calls.append(request.start_time)
+        return real(self, request)
+
+    navmod._RehearsalPlanner.__call__ = counting
+    try:
+        with kp.Navigator(clock="wall", config=kp.OnlineConfig(planner_process=False)) as nav:
+            assert len(calls) >= 3  # plans, failed plans and the fallbacks ran
+            assert gc.get_freeze_count() > 0
+            assert nav.status is kp.NavStatus.IDLE and nav.last_plan is None and not nav.plans
+            assert nav.counters == {"events": 0, "emergencies": 0, "late": 0, "worker_restarts": 0}
+            assert nav.obstacles.shape == (0, 5)
+    finally:
+        navmod._RehearsalPlanner.__call__ = real
+        gc.unfreeze()

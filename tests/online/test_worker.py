@@ -136,3 +136,16 @@ def test_thread_worker_does_not_block_submit_and_replaces_a_hung_thread():
     _wait(lambda: (r := worker.poll()) is not None and setattr(worker, "_last", r) is None)
     assert worker._last.status == "WORKER_HUNG" and worker.restarts == 1
     worker.close()
+
+
+def test_the_worker_runs_under_sched_batch_so_a_request_never_preempts_the_sender():
+    if not hasattr(os, "SCHED_BATCH"):  # pragma: no cover - Linux has it
+        import pytest
+
+        pytest.skip("SCHED_BATCH is Linux's")
+    for batch, policy in ((True, os.SCHED_BATCH), (False, os.SCHED_OTHER)):
+        with PlannerWorker(DirectPlanner(), batch=batch) as worker:
+            _wait(lambda: worker.ready)
+            assert os.sched_getscheduler(worker.pid) == policy
+            assert worker.submit(_request())
+            _wait(lambda: worker.poll() is not None or not worker.busy)

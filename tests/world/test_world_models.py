@@ -201,3 +201,25 @@ def test_growth_stops_at_its_limit():
     edge = kp.Trajectory.from_states([[5.0, 0.9, 0.0, 0.0], [5.0, 0.9, 0.0, 0.0]], [4.0, 6.0])
     assert np.isinf(world_cap.first_contact(edge))
     assert 4.0 <= world_free.first_contact(edge) <= 6.0
+
+
+def test_packing_keeps_obstacle_order_when_models_mix():
+    mate = kp.Trajectory.from_states([[0, 0, 0, 0], [2, 0, 0, 0]], [1.0, 3.0])
+    obstacles = [
+        kp.MovingCircle((1.0, 0.0), (0.5, 0.0), 0.3),
+        kp.TrajectoryObstacle(mate, 0.2),
+        kp.MovingCircle((5.0, 1.0), (0.0, 0.0), 0.4, radius_growth=0.1, growth_limit=0.3),
+        kp.MovingCircle((-1.0, 2.0), (0.0, -1.0), 0.25),
+    ]
+    packed = kp.World(obstacles, robot_radius=0.25).packed()
+    assert np.all(np.diff(packed.piece_owner) >= 0)
+    for k, ob in enumerate(obstacles):
+        mine = packed.piece_owner == k
+        pieces = ob.motion_pieces()
+        np.testing.assert_array_equal(packed.piece_lo[mine], pieces.lo)
+        np.testing.assert_array_equal(packed.piece_coeffs[mine], pieces.coeffs)
+        np.testing.assert_array_equal(packed.piece_radius[mine], pieces.radius + 0.25)
+        np.testing.assert_array_equal(packed.piece_growth[mine], pieces.growth)
+    grown = kp.World(obstacles, robot_radius=0.25).with_robot_radius(0.4)
+    np.testing.assert_allclose(grown.packed().piece_radius, packed.piece_radius + 0.15)
+    assert grown.robot_radius == 0.4 and grown.obstacles == kp.World(obstacles).obstacles

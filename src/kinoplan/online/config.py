@@ -68,6 +68,17 @@ class OnlineConfig:
     reply_deadline : float
         Wall clock: a request not answered within this many seconds [s] means the worker
         hangs; it is killed and restarted, and the robot follows its checked fallbacks.
+    planner_batch : bool
+        Wall clock with ``planner_process``, on Linux: the worker runs under the
+        ``SCHED_BATCH`` policy. It keeps its fair share of the CPU, but a request that
+        wakes it no longer lets it preempt the control loop on the loop's core: at
+        normal policy that cost the sending tick 1-15 ms at the 90th-99th percentile on
+        a 2-core machine, under ``SCHED_BATCH`` 0.1 ms (measured with an 8 ms planner).
+    realtime_gc : bool
+        Wall clock: after the start-up warm-up, collect garbage once and move everything
+        alive into the permanent generation (``gc.freeze``), so later full collections
+        do not walk the imported modules' objects (a 77 ms pause was measured in a
+        60 Hz loop without it).
     retry_effort : float
         When a cycle finds no plan, it asks once more with this many times the work
         (tree size, samples); 1 disables.
@@ -149,6 +160,8 @@ class OnlineConfig:
     reply_deadline: float = 0.5
     retry_effort: float = 4.0
     planner_process: bool = True
+    planner_batch: bool = True
+    realtime_gc: bool = True
     deviation_replan: float = 0.3
     horizon_check: float = 1.5
     event_replan: bool = True
@@ -230,6 +243,8 @@ class OnlineConfig:
             object.__setattr__(self, name, value)
         for name in (
             "planner_process",
+            "planner_batch",
+            "realtime_gc",
             "event_replan",
             "evasion",
             "respect_limits",

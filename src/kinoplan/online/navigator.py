@@ -357,6 +357,7 @@ class Navigator:
         self._worker = None
         if self.clock == "wall":
             self._start_worker()
+            _warm_control(self)
         elif hasattr(self._planner, "warmup"):
             self._planner.warmup()  # load compiled kernels now, not in the first tick
         self._goal: np.ndarray | None = None
@@ -402,8 +403,12 @@ class Navigator:
     def _start_worker(self) -> None:
         from .worker import PlannerWorker, ThreadWorker
 
-        cls = PlannerWorker if self.config.planner_process else ThreadWorker
-        self._worker = cls(self._planner, deadline=self.config.reply_deadline)
+        if self.config.planner_process:
+            self._worker = PlannerWorker(
+                self._planner, deadline=self.config.reply_deadline, batch=self.config.planner_batch
+            )
+        else:
+            self._worker = ThreadWorker(self._planner, deadline=self.config.reply_deadline)
 
     # -- public face --------------------------------------------------------------------------
 
@@ -654,7 +659,8 @@ class Navigator:
         probe = safety.extend(self._reference.translation.after(t), t + horizon).shifted(-t)
         if probe.t_end > horizon:
             probe = _until(probe, horizon)
-        world = inflate(world_bare, self.config.safety_margin, 0.0, 0.0)
+        # A margin on every obstacle is the same contact test as a robot grown by it.
+        world = world_bare.with_robot_radius(world_bare.robot_radius + self.config.safety_margin)
         contact = world.first_contact(probe)
         return t + contact if math.isfinite(contact) else math.inf
 
@@ -944,6 +950,64 @@ class Retrying:
                 status = f"ESCAPE:{again.status}" if again.solved else reply.status
                 reply = replace(again, status=status, compute_ms=again.compute_ms + reply.compute_ms)
         return reply
+
+
+class _RehearsalPlanner:
+    """Answers in turn with a straight plan and with no solution (see :func:`_warm_control`)."""
+
+    name = "rehearsal"
+
+    def __init__(self):
+        self.calls = 0
+
+    def __call__(self, request: PlanRequest) -> PlanReply:
+        self.calls += 1
+        if self.calls % 3 == 0:
+            return PlanReply(solved=False, status="NO_SOLUTION", trajectory=None, compute_ms=0.0)
+        start, goal = request.start, request.goal
+        t0 = request.start_time
+        traj = Trajectory.from_states(np.stack([start, goal]), np.array([t0, t0 + 2.0]))
+        return PlanReply(solved=True, status="SOLVED", trajectory=traj, compute_ms=0.0)
+
+
+def _warm_control(nav: Navigator, ticks: int = 40) -> None:
+    """Rehearse the control thread's code paths before the first real tick.
+
+    On the wall clock the planner runs elsewhere, but the tick itself runs compiled
+    collision kernels, the obstacle filter, the pursuit and turning predictions, the
+    fallback ranking and the tracker; their first calls load code and allocate caches
+    (~0.4 s measured, which made 24 ticks late in a row). A throwaway sim-clock
+    Navigator with the same settings drives a scripted scene — a crossing robot, a
+    turning one and a chaser, seen without velocities, and a planner that sometimes
+    fails — through all of them. Then, with ``realtime_gc``, the garbage is collected
+    once and the survivors frozen (``gc.freeze``), so later full collections stay short.
+    """
+    import gc
+
+    config = replace(nav.config, clock="sim")
+    with Navigator(nav.field, nav.robot_radius, nav.limits, config, planner=_RehearsalPlanner()) as probe:
+        probe.set_goal([2.0, 0.0, math.pi / 2])
+        dt = config.control_dt
+        for k in range(ticks):
+            t = k * dt
+            s = min(t, 1.0)
+            pose = np.array([-2.0 + 1.0 * s * s, 0.0, 0.0])
+            velocity = np.array([2.0 * s, 0.0, 0.0])
+            angle = 1.5 * t
+            rows = np.array(
+                [
+                    [0.0, 3.0 - 1.5 * t, 0.25],  # crossing
+                    [3.0 * math.cos(angle), 3.0 * math.sin(angle), 0.25],  # turning
+                    [pose[0] + 1.2 - 0.5 * t, 0.3, 0.25],  # closing in on the robot
+                ]
+            )
+            chaser = probe._obs._tracks.get(9)
+            if chaser is not None:
+                chaser.pursuit = 1.0  # flagged at once (the score takes a second to build)
+            probe.update(t, pose, velocity, rows, obstacle_ids=[7, 8, 9])
+    if nav.config.realtime_gc:
+        gc.collect()
+        gc.freeze()
 
 
 def _until(traj: Trajectory, t_end: float) -> Trajectory:

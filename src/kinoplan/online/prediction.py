@@ -20,7 +20,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..trajectory import Trajectory
+from ..trajectory import Trajectory, hermite_coeffs
 from ..world.field import Field
 from ..world.obstacles import MovingCircle, TrajectoryObstacle
 from ..world.world import World
@@ -37,6 +37,8 @@ def pursuit_states(row: np.ndarray, goals: np.ndarray, dt: float, *, max_accel: 
     within a step of the target it stays on it.
     """
     m, n = goals.shape[0], goals.shape[1]
+    if m == 1:
+        return _pursuit_one(row, goals[0], dt, max_accel)[None]
     p = np.broadcast_to(np.asarray(row[:2], dtype=np.float64), (m, 2)).copy()
     v = np.broadcast_to(np.asarray(row[2:4], dtype=np.float64), (m, 2)).copy()
     speed = float(np.hypot(row[2], row[3]))
@@ -59,6 +61,33 @@ def pursuit_states(row: np.ndarray, goals: np.ndarray, dt: float, *, max_accel: 
     return out
 
 
+def _pursuit_one(row: np.ndarray, goals: np.ndarray, dt: float, max_accel: float) -> np.ndarray:
+    """:func:`pursuit_states` for one target (n, 2) -> (n, 4), in scalar arithmetic: the
+    runtime predicts each pursuer every tick, where numpy's per-call overhead on (1, 2)
+    arrays cost ~15x the arithmetic."""
+    px, py, vx, vy = (float(x) for x in row[:4])
+    speed = math.hypot(vx, vy)
+    limit = max_accel * dt
+    out = np.empty((goals.shape[0], 4))
+    out[0] = px, py, vx, vy
+    for k, (gx, gy) in enumerate(goals[:-1].tolist(), start=1):
+        tx, ty = gx - px, gy - py
+        dist = math.hypot(tx, ty)
+        if speed > 1e-9:
+            d = max(dist, 1e-12)
+            dvx, dvy = tx / d * speed - vx, ty / d * speed - vy
+            cut = min(1.0, limit / max(math.hypot(dvx, dvy), 1e-12))
+            vx, vy = vx + dvx * cut, vy + dvy * cut
+            keep = speed / max(math.hypot(vx, vy), 1e-12)
+            vx, vy = vx * keep, vy * keep
+        if dist <= speed * dt:
+            px, py = gx, gy
+        else:
+            px, py = px + vx * dt, py + vy * dt
+        out[k] = px, py, vx, vy
+    return out
+
+
 def pursuit_path(
     row: np.ndarray, target: Trajectory, t0: float, horizon: float, *, max_accel: float = 2.0, step: float = 0.1
 ) -> Trajectory:
@@ -70,9 +99,15 @@ def pursuit_path(
     """
     n = max(2, math.ceil(horizon / step) + 1)
     times = np.linspace(0.0, horizon, n)
-    goals = target.state(t0 + times)[None, :, :2]
+    goals = target._states_at(t0 + times)[None, :, :2]
     states = pursuit_states(row, goals, times[1] - times[0], max_accel=max_accel)[0]
-    return Trajectory.from_states(states, times)
+    return _chain(states, times)
+
+
+def _chain(states: np.ndarray, times: np.ndarray) -> Trajectory:
+    """The cubic Hermite chain through integrated ``states`` at increasing ``times``
+    (finite by construction: :meth:`Trajectory.from_states` without its checks)."""
+    return Trajectory._trusted(times, hermite_coeffs(states[:-1], states[1:], np.diff(times)))
 
 
 def pursuer_worlds(
@@ -91,7 +126,7 @@ def pursuer_worlds(
     for m in range(len(candidates)):
         obstacles = list(world.obstacles)
         for k in idx:
-            obstacles[k] = TrajectoryObstacle._trusted(Trajectory.from_states(paths[k][m], times), rows[k, 4])
+            obstacles[k] = TrajectoryObstacle._trusted(_chain(paths[k][m], times), rows[k, 4])
         out.append(world.with_obstacles(obstacles))
     return out
 
@@ -137,16 +172,20 @@ def observed_world(
     velocity (paper eqs. 3-4).
     """
     obstacles = []
-    for k, row in enumerate(rows):
-        if pursuers is not None and target is not None and pursuers[k]:
-            path = pursuit_path(row, target, t0, horizon, step=0.2)
-            obstacles.append(TrajectoryObstacle._trusted(path, row[4]))
-        elif accelerations is not None and float(np.hypot(*accelerations[k])) > min_accel:
-            cap = max(float(np.hypot(row[2], row[3])), 0.0 if top_speeds is None else float(top_speeds[k]))
-            path = turning_path(row, accelerations[k], cap)
-            obstacles.append(TrajectoryObstacle._trusted(path, row[4]))
+    chase = pursuers is not None and target is not None
+    turning = np.zeros(len(rows), dtype=bool)
+    if accelerations is not None and len(rows):
+        turning = np.hypot(accelerations[:, 0], accelerations[:, 1]) > min_accel
+    for k, (x, y, vx, vy, radius) in enumerate(rows.tolist()):
+        if chase and pursuers[k]:
+            path = pursuit_path(rows[k], target, t0, horizon, step=0.2)
+            obstacles.append(TrajectoryObstacle._trusted(path, radius))
+        elif turning[k]:
+            cap = max(math.hypot(vx, vy), 0.0 if top_speeds is None else float(top_speeds[k]))
+            path = turning_path(rows[k], accelerations[k], cap)
+            obstacles.append(TrajectoryObstacle._trusted(path, radius))
         else:
-            obstacles.append(MovingCircle._trusted(row[0:2], row[2:4], row[4]))
+            obstacles.append(MovingCircle._trusted((x, y), (vx, vy), radius))
     return World(obstacles=obstacles, field=field, robot_radius=robot_radius)
 
 

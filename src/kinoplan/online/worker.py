@@ -29,6 +29,7 @@ from __future__ import annotations
 import atexit
 import multiprocessing as mp
 import multiprocessing.util  # its exit handler (joining children) must be registered before ours
+import os
 import queue
 import threading
 import time
@@ -39,7 +40,12 @@ from .protocol import Planner, PlanReply, PlanRequest
 __all__ = ["PlannerWorker", "ProcessPlanner", "ThreadWorker"]
 
 
-def _serve(planner, conn) -> None:  # pragma: no cover - runs in the child process
+def _serve(planner, conn, batch: bool = False) -> None:  # pragma: no cover - runs in the child process
+    if batch and hasattr(os, "SCHED_BATCH"):
+        try:  # a fair share of the CPU, but never preempting the control loop on wake-up
+            os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+        except OSError:
+            pass
     if hasattr(planner, "warmup"):
         planner.warmup()
     conn.send("ready")
@@ -95,6 +101,9 @@ class PlannerWorker:
     start_timeout : float
         Seconds the child may take to report ready (it loads, or on a cold cache
         compiles, the planner's kernels) before it counts as hung [s].
+    batch : bool
+        Run the child under Linux's ``SCHED_BATCH`` policy (see
+        ``OnlineConfig.planner_batch``); ignored elsewhere.
 
     Attributes
     ----------
@@ -102,11 +111,12 @@ class PlannerWorker:
         How many times the child was replaced.
     """
 
-    def __init__(self, planner: Planner, *, deadline: float = 0.5, start_timeout: float = 60.0):
+    def __init__(self, planner: Planner, *, deadline: float = 0.5, start_timeout: float = 60.0, batch: bool = False):
         self.name = getattr(planner, "name", type(planner).__name__)
         self._planner = planner
         self.deadline = float(deadline)
         self.start_timeout = float(start_timeout)
+        self.batch = bool(batch)
         self._ctx = mp.get_context("spawn")
         self._proc = None
         self._conn = None
@@ -135,7 +145,9 @@ class PlannerWorker:
 
     def _start(self) -> None:
         conn, child = self._ctx.Pipe()
-        proc = self._ctx.Process(target=_serve, args=(self._planner, child), name=f"kinoplan-{self.name}", daemon=True)
+        proc = self._ctx.Process(
+            target=_serve, args=(self._planner, child, self.batch), name=f"kinoplan-{self.name}", daemon=True
+        )
         proc.start()
         child.close()
         self._proc, self._conn = proc, conn

@@ -17,7 +17,7 @@ from ..trajectory import Trajectory
 from .clearance import clearance_batch
 from .collision import PackedWorld, edges_first_contact, first_contact_batch
 from .field import Field
-from .obstacles import ObstacleModel, trusted_pieces, validate_obstacle
+from .obstacles import MotionPieces, MovingCircle, ObstacleModel, trusted_pieces, validate_obstacle
 
 __all__ = ["Clearance", "World"]
 
@@ -82,7 +82,9 @@ class World:
     _packed: PackedWorld = dataclasses.field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        if isinstance(self.obstacles, ObstacleModel) or not isinstance(self.obstacles, Iterable):
+        if not isinstance(self.obstacles, (tuple, list)) and (
+            isinstance(self.obstacles, ObstacleModel) or not isinstance(self.obstacles, Iterable)
+        ):
             raise InvalidInputError(
                 f"obstacles: expected an iterable of obstacle models, got {describe(self.obstacles)}"
             )
@@ -95,19 +97,49 @@ class World:
         object.__setattr__(self, "_packed", self._pack())
 
     def _pack(self) -> PackedWorld:
-        parts = [trusted_pieces(ob, f"obstacles[{k}].motion_pieces()") for k, ob in enumerate(self.obstacles)]
         bounds = np.array(self.field.bounds if self.field is not None else (-math.inf, math.inf, -math.inf, math.inf))
-        if not parts:
+        if not self.obstacles:
             empty = np.empty(0)
             return PackedWorld(empty, empty, empty, np.empty((0, 2, 4)), empty, empty, np.empty(0, np.int64), bounds)
+        # Constant-velocity discs of constant radius (what the runtime makes every tick)
+        # are one unbounded piece each, built together; the others describe themselves.
+        simple, parts, owners = [], [], []
+        for k, ob in enumerate(self.obstacles):
+            if type(ob) is MovingCircle and (ob.radius_growth == 0.0 or ob.growth_limit == 0.0):
+                simple.append((k, *ob.position, *ob.velocity, ob.radius))
+            else:
+                part = trusted_pieces(ob, f"obstacles[{k}].motion_pieces()")
+                parts.append(part)
+                owners.append(np.full(part.lo.shape[0], k, dtype=np.int64))
+        if simple:
+            rows = np.array(simple, dtype=np.float64)
+            n = rows.shape[0]
+            coeffs = np.zeros((n, 2, 4))
+            coeffs[:, 0, 0], coeffs[:, 0, 1], coeffs[:, 1, 0], coeffs[:, 1, 1] = (
+                rows[:, 1],
+                rows[:, 3],
+                rows[:, 2],
+                rows[:, 4],
+            )
+            parts.append(
+                MotionPieces(np.full(n, -math.inf), np.full(n, math.inf), np.zeros(n), coeffs, rows[:, 5], np.zeros(n))
+            )
+            owners.append(rows[:, 0].astype(np.int64))
+        if len(parts) == 1:
+            (part,), owner = parts, owners[0]
+        else:  # back in obstacle order, as given
+            owner = np.concatenate(owners)
+            order = np.argsort(owner, kind="stable")
+            owner = owner[order]
+            part = MotionPieces(*(np.concatenate(arrays)[order] for arrays in zip(*parts)))
         packed = PackedWorld(
-            piece_lo=np.concatenate([p.lo for p in parts]),
-            piece_hi=np.concatenate([p.hi for p in parts]),
-            piece_origin=np.concatenate([p.origin for p in parts]),
-            piece_coeffs=np.ascontiguousarray(np.concatenate([p.coeffs for p in parts])),
-            piece_radius=np.concatenate([p.radius for p in parts]) + self.robot_radius,
-            piece_growth=np.concatenate([p.growth for p in parts]),
-            piece_owner=np.concatenate([np.full(p.lo.shape[0], k, dtype=np.int64) for k, p in enumerate(parts)]),
+            piece_lo=part.lo,
+            piece_hi=part.hi,
+            piece_origin=part.origin,
+            piece_coeffs=np.ascontiguousarray(part.coeffs),
+            piece_radius=part.radius + self.robot_radius,
+            piece_growth=part.growth,
+            piece_owner=owner,
             field=bounds,
         )
         for arr in packed:
@@ -117,8 +149,21 @@ class World:
     # -- variants ----------------------------------------------------------------------
 
     def with_robot_radius(self, robot_radius: float) -> World:
-        """The same world for a robot of another radius [m] (e.g. with a safety margin)."""
-        return dataclasses.replace(self, robot_radius=robot_radius)
+        """The same world for a robot of another radius [m] (e.g. with a safety margin).
+
+        The obstacles' pieces are shared: only the packed radii (which include the
+        robot's) shift, so this costs a few microseconds.
+        """
+        robot_radius = nonnegative_float(robot_radius, "robot_radius")
+        out = object.__new__(World)
+        set_ = object.__setattr__
+        set_(out, "obstacles", self.obstacles)
+        set_(out, "field", self.field)
+        set_(out, "robot_radius", robot_radius)
+        radius = self._packed.piece_radius + (robot_radius - self.robot_radius)
+        radius.setflags(write=False)
+        set_(out, "_packed", self._packed._replace(piece_radius=radius))
+        return out
 
     def with_obstacles(self, obstacles) -> World:
         """The same field and robot among other obstacles."""
