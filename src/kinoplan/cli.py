@@ -175,9 +175,10 @@ def _parser() -> argparse.ArgumentParser:
             "soak-drive",
             "sweep",
             "physics",
+            "ros",
         ],
-        help="orca-world, soak, soak-drive, sweep and physics are not part of 'all' (they take minutes to an "
-        "hour; physics needs the mujoco and gym extras)",
+        help="orca-world, soak, soak-drive, sweep, physics and ros are not part of 'all' (they take minutes to an "
+        "hour; physics needs the mujoco and gym extras, ros needs ROS 1)",
     )
     b.add_argument("--out", type=Path, default=Path("out/bench"))
     b.add_argument("--quick", action="store_true")

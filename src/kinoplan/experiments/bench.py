@@ -89,6 +89,10 @@ def run(
         from . import bench_orca_world
 
         results["orca-world"] = bench_orca_world.run(out, episodes=min(episodes, 4) if quick else episodes, seed=seed)
+    if suite == "ros":  # not part of "all": it needs ROS 1 and starts a master of its own
+        from . import bench_ros
+
+        results["ros"] = bench_ros.run(out, seeds=(1,) if quick else (1, 2, 3))
     if suite == "soak":  # not part of "all": it measures memory over a long run, not speed
         from . import bench_soak
 

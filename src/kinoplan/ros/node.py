@@ -43,6 +43,7 @@ import dataclasses
 import enum
 import math
 import queue
+import sys
 import threading
 import time
 from dataclasses import dataclass
@@ -578,6 +579,9 @@ def run(args, sections: dict | None = None, ros_argv: list[str] | None = None) -
         rng=getattr(args, "seed", 0),
         keep_tree=bool(rospy.get_param("~keep_tree", True)),  # for the tree markers
     )
+    # Hand the interpreter lock over within 0.5 ms, not 5 ms: the control thread shares
+    # it with rospy's receive threads and the visualisation thread.
+    sys.setswitchinterval(0.0005)
     with nav, NavigatorNode(nav, config) as node:
         rospy.loginfo(f"kinoplan ros: {config.rate:g} Hz, field frame {config.field_frame!r}")
         rospy.spin()
