@@ -611,3 +611,19 @@ def test_bad_times_raise(bad):
 def test_omega1_at_the_limit_and_omega0_far_above_are_accepted():
     prof = kp.rotation_profile(0.0, -5.0, 1.0, max_rate=1.0, max_accel=2.0, omega1=-1.0, wrap=False)
     check_profile(prof, dict(theta0=0.0, omega0=-5.0, theta1=1.0, max_rate=1.0, max_accel=2.0, omega1=-1.0, wrap=False))
+
+
+def test_one_time_is_evaluated_exactly_like_an_array_of_times():
+    rng = np.random.default_rng(21)
+    for _ in range(200):
+        prof = kp.rotation_profile(
+            rng.uniform(-3, 3),
+            rng.uniform(-1, 1),
+            rng.uniform(-3, 3),
+            max_rate=rng.uniform(0.5, 3),
+            max_accel=rng.uniform(0.5, 3),
+        )
+        times = [*rng.uniform(-1.0, prof.duration + 1.0, 10), 0.0, prof.duration]
+        angles, rates = prof.angle(np.array(times)), prof.rate(np.array(times))
+        for t, a, r in zip(times, angles, rates):
+            assert prof.angle(float(t)) == a and prof.rate(float(t)) == r

@@ -208,14 +208,27 @@ class RotationProfile:
         idx = np.searchsorted(self._starts, tc, side="right") - 1
         return arr.ndim == 0, idx, tc - self._starts[idx]
 
+    def _segment(self, t: float) -> tuple[int, float]:
+        """Phase index and time into it for one finite local time (the control loop's
+        case: the same arithmetic as :meth:`_locate`, without arrays)."""
+        tc = max(t, 0.0)
+        i = int(np.searchsorted(self._starts, tc, side="right")) - 1
+        return i, tc - float(self._starts[i])
+
     def angle(self, t: Any) -> np.ndarray | float:
         """Angle [rad] at local times ``t`` [s] (any shape; a scalar gives a float)."""
+        if type(t) is float and math.isfinite(t):
+            i, dt = self._segment(t)
+            return float(self._angles[i] + dt * (self._rates[i] + 0.5 * self._accels[i] * dt))
         scalar, i, dt = self._locate(t)
         out = self._angles[i] + dt * (self._rates[i] + 0.5 * self._accels[i] * dt)
         return float(out) if scalar else out
 
     def rate(self, t: Any) -> np.ndarray | float:
         """Angular rate [rad/s] at local times ``t`` [s] (any shape; a scalar gives a float)."""
+        if type(t) is float and math.isfinite(t):
+            i, dt = self._segment(t)
+            return float(self._rates[i] + self._accels[i] * dt)
         scalar, i, dt = self._locate(t)
         out = self._rates[i] + self._accels[i] * dt
         return float(out) if scalar else out
