@@ -357,7 +357,10 @@ class Navigator:
         self._worker = None
         if self.clock == "wall":
             self._start_worker()
-            _warm_control(self)
+            try:
+                _warm_control(self)
+            except Exception:  # a rehearsal must never keep the robot from starting
+                pass
         elif hasattr(self._planner, "warmup"):
             self._planner.warmup()  # load compiled kernels now, not in the first tick
         self._goal: np.ndarray | None = None
