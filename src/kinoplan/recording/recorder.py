@@ -28,6 +28,11 @@ topic                     schema                      what, when
 Times: the episode's time ``t`` [s] is logged at ``start_ns + t·10⁹`` nanoseconds
 (``start_ns`` defaults to the wall clock when the recording opens), both as the MCAP log
 time and as the scene entities' timestamps.
+
+Cost: messages are encoded straight to protobuf bytes from NumPy arrays
+(:mod:`kinoplan.recording._wire`), a whole episode's ticks at once in
+:func:`record_episode`, and logged through ``foxglove-sdk`` channels as raw bytes; no
+message object is built per vector, colour or point.
 """
 
 from __future__ import annotations
@@ -43,6 +48,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidInputError
+from . import _wire as w
 
 __all__ = ["CHANNELS", "Recorder", "RecordingSummary", "record_episode"]
 
@@ -71,6 +77,8 @@ _TRACKING_FIELDS = (
     "v",
     "r",
 )
+#: One ``/tracking`` row as JSON, numbers by ``repr`` (the shortest text that reads back exactly).
+_TRACKING_JSON = "{" + ",".join(f'"{k}":%r' for k in _TRACKING_FIELDS) + "}"
 _PLAN_FIELDS = {"t_snapshot": "number", "t_effect": "number", "compute_ms": "number", "status": "string"}
 _PLAN_FIELDS["action"] = "string"
 
@@ -83,11 +91,11 @@ _PLAN = (0.1, 0.4, 1.0, 1.0)
 _TREE = (0.5, 0.5, 0.5, 0.6)
 _LINES = (1.0, 1.0, 1.0, 0.8)
 _GOAL = (0.1, 0.8, 0.2, 0.9)
+_HEADING = (0.0, 0.0, 0.0, 1.0)
 
 #: Height [m] of the discs drawn for robots (MSL robots are at most 0.8 m tall).
 _HEIGHT = 0.4
-#: Samples per tree edge (each edge is a cubic): 3 points show its bend at field scale; the tree
-#: is most of a recording's cost (hundreds of edges per plan cycle), so no more.
+#: Samples per tree edge (each edge is a cubic): 3 points show its bend at field scale.
 _EDGE_SAMPLES = 3
 
 
@@ -106,6 +114,89 @@ def _json_schema(fox, name: str, properties: dict[str, str]):
     return fox.Schema(name=name, encoding="jsonschema", data=json.dumps(body).encode())
 
 
+class _Shapes:
+    """Every message shape a recording writes, encoded once (:class:`_wire.Layout`)."""
+
+    def __init__(self, robot_radius: float):
+        d = 2.0 * robot_radius
+        top = _HEIGHT + 0.01
+        self.point = w.Layout(w.point())
+        self.tf = w.Layout(
+            w.cat(
+                w.string(2, "field"),
+                w.string(3, "base_link"),
+                w.vector3(4, "x", "y", 0.0),
+                w.quaternion(5, 0.0, 0.0, "qz", "qw"),
+            )
+        )
+        heading = w.line_piece("LineStrip", 0.04, [w.point("ax", "ay", top), w.point("bx", "by", top)], _HEADING)
+        self.robot = w.Layout(
+            w.cat(
+                w.string(2, "field"),
+                w.string(3, "robot"),
+                w.cylinder("x", "y", 0.5 * _HEIGHT, d, d, _HEIGHT, _ROBOT),
+                heading,
+            )
+        )
+        self.reference = w.Layout(
+            w.cat(w.string(2, "field"), w.string(3, "reference"), w.cylinder("x", "y", 0.025, d, d, 0.05, _REFERENCE))
+        )
+        self.obstacle = w.Layout(w.cylinder("x", "y", 0.5 * _HEIGHT, "sx", "sy", _HEIGHT, _OBSTACLE))
+        self.prediction_end = w.Layout(w.cylinder("x", "y", 0.01, "sx", "sy", 0.02, _PREDICTION))
+        self.prediction_line = w.Layout(
+            w.line_piece("LineStrip", 0.03, [w.point("ax", "ay", 0.02), w.point("bx", "by", 0.02)], _PREDICTION)
+        )
+        self.heads = {
+            name: w.cat(w.string(2, "field"), w.string(3, name))[0]
+            for name in ("field", "goal", "obstacles", "predictions", "plan", "tree")
+        }
+
+    def line(self, xy: np.ndarray, rgba, *, kind: str = "LineStrip", thickness: float = 0.04, z: float = 0.02) -> bytes:
+        """A line through the rows of ``xy`` ``(M, 2)``."""
+        n = len(xy)
+        blob = self.point.fill(n, x=xy[:, 0], y=xy[:, 1], z=z) if n else b""
+        return w.line(kind, thickness, blob, n, rgba)
+
+
+def _entity(ts: bytes, rest: bytes) -> bytes:
+    """One ``SceneUpdate.entities`` element: the entity's timestamp field, then the rest."""
+    return w.entity_prefix(len(ts) + len(rest)) + ts + rest
+
+
+def _tracking_rows(t, pose, vel, ref, ref_vel, cmd) -> list[bytes]:
+    """``/tracking`` JSON rows for N ticks (non-finite numbers as ``null``)."""
+    err = ref - pose
+    two_pi = 2.0 * math.pi
+    heading = err[:, 2] - two_pi * np.round(err[:, 2] / two_pi)  # IEEE remainder, in [-pi, pi]
+    rows = np.column_stack(
+        [
+            t,
+            err[:, 0],
+            err[:, 1],
+            np.hypot(err[:, 0], err[:, 1]),
+            heading,
+            np.hypot(vel[:, 0], vel[:, 1]),
+            np.hypot(ref_vel[:, 0], ref_vel[:, 1]),
+            cmd[:, :3],
+        ]
+    )
+    if np.isfinite(rows).all():
+        return [(_TRACKING_JSON % tuple(r)).encode() for r in rows.tolist()]
+    return [
+        json.dumps({k: (v if math.isfinite(v) else None) for k, v in zip(_TRACKING_FIELDS, r, strict=True)}).encode()
+        for r in rows.tolist()
+    ]
+
+
+def _array(name: str, value, n: int, width: int) -> np.ndarray:
+    a = np.asarray(value, dtype=np.float64)
+    if a.ndim == 1 and n == 1 and a.shape[0] >= width:
+        a = a[None, :]
+    if a.ndim != 2 or a.shape[0] != n or a.shape[1] < width:
+        raise InvalidInputError(f"{name}: expected an array of shape ({n}, {width}), got shape {a.shape}")
+    return a
+
+
 @dataclass(frozen=True)
 class RecordingSummary:
     """What a recording wrote: its file (or ``None``), message count, wall time [s]."""
@@ -119,7 +210,8 @@ class Recorder:
     """One Foxglove recording: an MCAP file, a live WebSocket server, or both.
 
     Each recorder has its own ``foxglove.Context``, so two recordings in one process never
-    mix. Messages logged with :meth:`field`, :meth:`tick` and :meth:`plan` go to every sink.
+    mix. Messages logged with :meth:`field`, :meth:`tick` (or :meth:`ticks`, many at once)
+    and :meth:`plan` go to every sink.
 
     Parameters
     ----------
@@ -136,6 +228,19 @@ class Recorder:
         [m].
     start_ns : int, optional
         Wall time [ns since the epoch] of ``t = 0``; default: now.
+    compression : {"zstd", "lz4", None}, default "lz4"
+        MCAP chunk compression. LZ4 costs a third of zstd's time per chunk for files about
+        1.5 times larger; Foxglove reads both.
+    server_listener : foxglove.websocket.ServerListener, optional
+        Callbacks of the live server (subscriptions), passed to ``foxglove.start_server``.
+
+    Attributes
+    ----------
+    messages : int
+        Messages logged so far.
+    busy_s : float
+        Wall time [s] spent inside this recorder's logging calls: what recording cost the
+        caller's thread.
 
     Examples
     --------
@@ -146,7 +251,7 @@ class Recorder:
     ...     rec.tick(0.0, pose=[0, 0, 0], velocity=[0, 0, 0], ref_pose=[0, 0, 0],
     ...              ref_velocity=[0, 0, 0], command=[0, 0, 0], obstacles=np.zeros((0, 5)))
     >>> rec.messages
-    6
+    4
     """
 
     def __init__(
@@ -158,45 +263,53 @@ class Recorder:
         port: int = 8765,
         robot_radius: float = 0.25,
         start_ns: int | None = None,
+        compression: str | None = "lz4",
+        server_listener=None,
     ):
         if mcap is None and not live:
             raise InvalidInputError("Recorder: expected mcap=PATH and/or live=True, got neither")
+        if compression not in ("zstd", "lz4", None):
+            raise InvalidInputError(f"compression: expected 'zstd', 'lz4' or None, got {compression!r}")
         fox = _foxglove()
-        self._fox = fox
-        self._m = fox.messages
-        ch = fox.channels
+        import foxglove.mcap as fmcap
+
         self.robot_radius = float(robot_radius)
         self.start_ns = time.time_ns() if start_ns is None else int(start_ns)
         self.path = None if mcap is None else Path(mcap)
         self.messages = 0
+        self.busy_s = 0.0
+        self._shapes = _Shapes(self.robot_radius)
         self._ctx = fox.Context()
         self._writer = None
         self._server = None
-        self._colors: dict = {}
-        self._sizes: dict = {}
-        self._identity = self._m.Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)
-        self._origin = self._m.Pose(position=self._m.Vector3(x=0.0, y=0.0, z=0.0), orientation=self._identity)
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._writer = fox.open_mcap(self.path, allow_overwrite=True, context=self._ctx)
+            codec = None if compression is None else getattr(fmcap.MCAPCompression, compression.capitalize())
+            self._writer = fox.open_mcap(
+                self.path,
+                allow_overwrite=True,
+                context=self._ctx,
+                writer_options=fmcap.MCAPWriteOptions(compression=codec),
+            )
         if live:
-            self._server = fox.start_server(name="kinoplan", host=host, port=port, context=self._ctx)
-        ctx = self._ctx
-        scene = {name: ch.SceneUpdateChannel(name, context=ctx) for name, s in CHANNELS.items() if s.endswith("Update")}
-        self._scene = scene
-        self._tf = ch.FrameTransformChannel("/tf", context=ctx)
-        self._tracking = fox.Channel(
-            "/tracking",
-            message_encoding="json",
-            schema=_json_schema(fox, "kinoplan.Tracking", dict.fromkeys(_TRACKING_FIELDS, "number")),
-            context=ctx,
-        )
-        self._cycles = fox.Channel(
-            "/plan_cycles",
-            message_encoding="json",
-            schema=_json_schema(fox, "kinoplan.PlanCycle", _PLAN_FIELDS),
-            context=ctx,
-        )
+            self._server = fox.start_server(
+                name="kinoplan", host=host, port=port, context=self._ctx, server_listener=server_listener
+            )
+        schemas = {
+            "foxglove.SceneUpdate": fox.messages.SceneUpdate.get_schema(),
+            "foxglove.FrameTransform": fox.messages.FrameTransform.get_schema(),
+            "kinoplan.Tracking": _json_schema(fox, "kinoplan.Tracking", dict.fromkeys(_TRACKING_FIELDS, "number")),
+            "kinoplan.PlanCycle": _json_schema(fox, "kinoplan.PlanCycle", _PLAN_FIELDS),
+        }
+        self._ch = {
+            topic: fox.Channel(
+                topic,
+                message_encoding="json" if schema.startswith("kinoplan.") else "protobuf",
+                schema=schemas[schema],
+                context=self._ctx,
+            )
+            for topic, schema in CHANNELS.items()
+        }
 
     # ------------------------------------------------------------------ sinks
     @property
@@ -206,9 +319,11 @@ class Recorder:
 
     def close(self) -> None:
         """Finish the MCAP file and stop the server (idempotent)."""
+        start = time.perf_counter()
         if self._writer is not None:
             self._writer.close()
             self._writer = None
+            self.busy_s += time.perf_counter() - start
         if self._server is not None:
             self._server.stop()
             self._server = None
@@ -223,62 +338,13 @@ class Recorder:
     def _ns(self, t: float) -> int:
         return self.start_ns + round(float(t) * 1e9)
 
-    def _stamp(self, t: float):
-        ns = self._ns(t)
-        return self._m.Timestamp(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000)
-
-    # Message objects are immutable, so colours, orientations and sizes are built once
-    # and shared: about half of the cost of a tick otherwise.
-    def _color(self, rgba):
-        c = self._colors.get(rgba)
-        if c is None:
-            r, g, b, a = rgba
-            c = self._colors[rgba] = self._m.Color(r=r, g=g, b=b, a=a)
-        return c
-
-    def _quat(self, theta: float):
-        if theta == 0.0:
-            return self._identity
-        return self._m.Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * theta), w=math.cos(0.5 * theta))
-
-    def _pose(self, x: float, y: float, z: float = 0.0, theta: float = 0.0):
-        m = self._m
-        return m.Pose(position=m.Vector3(x=float(x), y=float(y), z=float(z)), orientation=self._quat(theta))
-
-    def _points(self, xy, z: float = 0.02) -> list:
-        p3 = self._m.Point3
-        return [p3(x=x, y=y, z=z) for x, y in np.asarray(xy, dtype=np.float64).reshape(-1, 2).tolist()]
-
-    def _line(self, xy, rgba, *, kind: str = "LineStrip", thickness: float = 0.04, z: float = 0.02):
-        m = self._m
-        return m.LinePrimitive(
-            type=getattr(m.LinePrimitiveLineType, kind),
-            pose=self._origin,
-            thickness=thickness,
-            points=self._points(xy, z),
-            color=self._color(rgba),
-        )
-
-    def _disc(self, x, y, radius, rgba, height=_HEIGHT):
-        m = self._m
-        key = (float(radius), height)
-        size = self._sizes.get(key)
-        if size is None:
-            size = self._sizes[key] = m.Vector3(x=2.0 * key[0], y=2.0 * key[0], z=height)
-        return m.CylinderPrimitive(
-            pose=self._pose(x, y, 0.5 * height),
-            size=size,
-            bottom_scale=1.0,
-            top_scale=1.0,
-            color=self._color(rgba),
-        )
-
-    def _entity(self, t: float, entity_id: str, **primitives):
-        return self._m.SceneEntity(timestamp=self._stamp(t), frame_id="field", id=entity_id, **primitives)
-
-    def _log_scene(self, topic: str, t: float, entities: list) -> None:
-        self._scene[topic].log(self._m.SceneUpdate(entities=entities), log_time=self._ns(t))
+    def _log(self, topic: str, data: bytes, ns: int) -> None:
+        self._ch[topic].log(data, log_time=ns)
         self.messages += 1
+
+    def _log_scene(self, topic: str, ns: int, rests: list[bytes]) -> None:
+        ts = w.timestamp_field(1, ns)
+        self._log(topic, b"".join(_entity(ts, rest) for rest in rests), ns)
 
     def _check_time(self, t: float) -> float:
         t = float(t)
@@ -289,98 +355,117 @@ class Recorder:
     # ------------------------------------------------------------------ what is logged
     def field(self, field, goal=None, t: float = 0.0) -> None:
         """The field's lines (``kp.Field``: floor and play area) and the goal, at ``t``."""
+        start = time.perf_counter()
         t = self._check_time(t)
+        sh = self._shapes
         hl, hw = 0.5 * field.length, 0.5 * field.width
         pl, pw = 0.5 * field.play_length, 0.5 * field.play_width
         floor = np.array([[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw]])
         play = np.array([[-pl, -pw], [pl, -pw], [pl, pw], [-pl, pw]])
         ang = np.linspace(0.0, 2.0 * np.pi, 48, endpoint=False)
         circle = 2.0 * np.column_stack([np.cos(ang), np.sin(ang)])  # MSL centre circle: 2 m radius
-        lines = [
-            self._line(floor, _LINES, kind="LineLoop", thickness=0.03),
-            self._line(play, _LINES, kind="LineLoop", thickness=0.12),
-            self._line([[0.0, -pw], [0.0, pw]], _LINES, thickness=0.12),
-            self._line(circle, _LINES, kind="LineLoop", thickness=0.12),
-        ]
-        entities = [self._entity(t, "field", lines=lines)]
+        lines = (
+            sh.line(floor, _LINES, kind="LineLoop", thickness=0.03)
+            + sh.line(play, _LINES, kind="LineLoop", thickness=0.12)
+            + sh.line(np.array([[0.0, -pw], [0.0, pw]]), _LINES, thickness=0.12)
+            + sh.line(circle, _LINES, kind="LineLoop", thickness=0.12)
+        )
+        rests = [sh.heads["field"] + lines]
         if goal is not None:
-            g = np.asarray(goal, dtype=np.float64)
-            theta = float(g[2]) if g.size > 2 else 0.0
-            m = self._m
-            arrow = m.ArrowPrimitive(
-                pose=self._pose(g[0], g[1], 0.05, theta),
-                shaft_length=0.4,
-                shaft_diameter=0.05,
-                head_length=0.15,
-                head_diameter=0.12,
-                color=self._color(_GOAL),
-            )
-            disc = self._disc(g[0], g[1], self.robot_radius, _GOAL, 0.02)
-            entities.append(self._entity(t, "goal", cylinders=[disc], arrows=[arrow]))
-        self._log_scene("/field", t, entities)
+            g = np.asarray(goal, dtype=np.float64).ravel()
+            half = 0.5 * (float(g[2]) if g.size > 2 else 0.0)
+            arrow = w.message(
+                7,
+                w.pose(1, float(g[0]), float(g[1]), 0.05, math.sin(half), math.cos(half)),
+                w.double(2, 0.4),  # shaft length
+                w.double(3, 0.05),  # shaft diameter
+                w.double(4, 0.15),  # head length
+                w.double(5, 0.12),  # head diameter
+                w.color(6, _GOAL),
+            )[0]
+            d = 2.0 * self.robot_radius
+            disc = w.cylinder(float(g[0]), float(g[1]), 0.01, d, d, 0.02, _GOAL)[0]
+            rests.append(sh.heads["goal"] + arrow + disc)
+        self._log_scene("/field", self._ns(t), rests)
+        self.busy_s += time.perf_counter() - start
 
     def tick(self, t, *, pose, velocity, ref_pose, ref_velocity, command, obstacles=None) -> None:
         """One control tick at ``t`` [s]: measured ``pose`` ``[x, y, θ]`` and world-frame
         ``velocity``, the reference pose and velocity, the body-frame ``command``
         ``[u, v, r]``, and ``obstacles`` ``(K, 5)`` rows ``x, y, vx, vy, radius``."""
         t = self._check_time(t)
-        m = self._m
-        pose = np.asarray(pose, dtype=np.float64)
-        vel = np.asarray(velocity, dtype=np.float64)
-        ref = np.asarray(ref_pose, dtype=np.float64)
-        ref_vel = np.asarray(ref_velocity, dtype=np.float64)
-        cmd = np.asarray(command, dtype=np.float64)
-        ns = self._ns(t)
-        self._tf.log(
-            m.FrameTransform(
-                timestamp=self._stamp(t),
-                parent_frame_id="field",
-                child_frame_id="base_link",
-                translation=m.Vector3(x=float(pose[0]), y=float(pose[1]), z=0.0),
-                rotation=self._quat(float(pose[2])),
-            ),
-            log_time=ns,
+        obs = np.zeros((1, 0, 5)) if obstacles is None else np.asarray(obstacles, dtype=np.float64).reshape(1, -1, 5)
+        self.ticks(
+            [t],
+            pose=pose,
+            velocity=velocity,
+            ref_pose=ref_pose,
+            ref_velocity=ref_velocity,
+            command=command,
+            obstacles=obs,
         )
-        self.messages += 1
-        heading = pose[:2] + self.robot_radius * np.array([math.cos(pose[2]), math.sin(pose[2])])
-        robot = self._entity(
-            t,
-            "robot",
-            cylinders=[self._disc(pose[0], pose[1], self.robot_radius, _ROBOT)],
-            lines=[self._line([pose[:2], heading], (0, 0, 0, 1), z=_HEIGHT + 0.01)],
-        )
-        reference = self._entity(
-            t, "reference", cylinders=[self._disc(ref[0], ref[1], self.robot_radius, _REFERENCE, 0.05)]
-        )
-        self._log_scene("/robot", t, [robot, reference])  # one message: a tick's cost is per message
-        obs = np.zeros((0, 5)) if obstacles is None else np.asarray(obstacles, dtype=np.float64).reshape(-1, 5)
-        discs = [self._disc(x, y, rho, _OBSTACLE) for x, y, _, _, rho in obs.tolist()]
+
+    def ticks(self, t, *, pose, velocity, ref_pose, ref_velocity, command, obstacles=None) -> None:
+        """N control ticks at once, encoded in bulk: ``t`` ``(N,)`` increasing, ``pose`` etc.
+        ``(N, 3)``, ``obstacles`` ``(N, K, 5)`` (the same K obstacles at every tick)."""
+        start = time.perf_counter()
+        for ns, messages in self._encode_ticks(t, pose, velocity, ref_pose, ref_velocity, command, obstacles):
+            for topic, data in messages:
+                self._log(topic, data, ns)
+        self.busy_s += time.perf_counter() - start
+
+    def _encode_ticks(self, t, pose, velocity, ref_pose, ref_velocity, command, obstacles):
+        """Per tick: ``(log time [ns], [(topic, bytes), ...])``; the numbers of all N ticks
+        are written into their message templates at once."""
+        t = np.asarray(t, dtype=np.float64).reshape(-1)
+        if not np.isfinite(t).all():
+            raise InvalidInputError(f"t: expected finite times [s], got {t[~np.isfinite(t)][:3].tolist()}")
+        n = t.size
+        pose = _array("pose", pose, n, 3)
+        vel = _array("velocity", velocity, n, 2)
+        ref = _array("ref_pose", ref_pose, n, 3)
+        ref_vel = _array("ref_velocity", ref_velocity, n, 2)
+        cmd = _array("command", command, n, 3)
+        obs = np.zeros((n, 0, 5)) if obstacles is None else np.asarray(obstacles, dtype=np.float64)
+        if obs.ndim != 3 or obs.shape[0] != n or obs.shape[2] != 5:
+            raise InvalidInputError(f"obstacles: expected an array of shape ({n}, K, 5), got shape {obs.shape}")
+        sh = self._shapes
+        ns = (self.start_ns + np.round(t * 1e9).astype(np.int64)).tolist()
+        x, y, theta = pose[:, 0], pose[:, 1], pose[:, 2]
+        tf = sh.tf.fill(n, x=x, y=y, qz=np.sin(0.5 * theta), qw=np.cos(0.5 * theta))
+        r = self.robot_radius
+        robot = sh.robot.fill(n, x=x, y=y, ax=x, ay=y, bx=x + r * np.cos(theta), by=y + r * np.sin(theta))
+        reference = sh.reference.fill(n, x=ref[:, 0], y=ref[:, 1])
+        k = obs.shape[1]
+        flat = obs.reshape(-1, 5)
+        discs = sh.obstacle.fill(n * k, x=flat[:, 0], y=flat[:, 1], sx=2.0 * flat[:, 4], sy=2.0 * flat[:, 4])
         # Velocities as segments one second long: the constant-velocity model the planner uses.
-        seg = np.stack([obs[:, :2], obs[:, :2] + obs[:, 2:4]], axis=1).reshape(-1, 2)
-        lines = [self._line(seg, _OBSTACLE, kind="LineList", z=_HEIGHT + 0.01)] if len(obs) else []
-        self._log_scene("/obstacles", t, [self._entity(t, "obstacles", cylinders=discs, lines=lines)])
-        err = ref - pose
-        err_heading = math.remainder(float(err[2]), 2.0 * math.pi)
-        row = dict(
-            zip(
-                _TRACKING_FIELDS,
-                (
-                    t,
-                    float(err[0]),
-                    float(err[1]),
-                    float(math.hypot(err[0], err[1])),
-                    err_heading,
-                    float(math.hypot(vel[0], vel[1])),
-                    float(math.hypot(ref_vel[0], ref_vel[1])),
-                    float(cmd[0]),
-                    float(cmd[1]),
-                    float(cmd[2]),
-                ),
-                strict=True,
+        seg = np.stack([flat[:, :2], flat[:, :2] + flat[:, 2:4]], axis=1).reshape(-1, 2)
+        points = sh.point.fill(2 * n * k, x=seg[:, 0], y=seg[:, 1], z=_HEIGHT + 0.01)
+        if k:
+            line_head = w.line_prefix("LineList", 0.04, 2 * k, sh.point.size, _OBSTACLE)
+            line_tail = w.line_suffix(_OBSTACLE)
+        tracking = _tracking_rows(t, pose, vel, ref, ref_vel, cmd)
+        l_tf, l_robot, l_ref = sh.tf.size, sh.robot.size, sh.reference.size
+        l_discs, l_points = k * sh.obstacle.size, 2 * k * sh.point.size
+        head = sh.heads["obstacles"]
+        for i in range(n):
+            ts = w.timestamp_field(1, ns[i])
+            robot_msg = _entity(ts, robot[i * l_robot : (i + 1) * l_robot]) + _entity(
+                ts, reference[i * l_ref : (i + 1) * l_ref]
             )
-        )
-        self._tracking.log(row, log_time=ns)
-        self.messages += 1
+            rest = head + discs[i * l_discs : (i + 1) * l_discs]
+            if k:
+                rest += line_head + points[i * l_points : (i + 1) * l_points] + line_tail
+            yield (
+                ns[i],
+                [
+                    ("/tf", ts + tf[i * l_tf : (i + 1) * l_tf]),
+                    ("/robot", robot_msg),  # one message for both: a tick's cost is per message
+                    ("/obstacles", _entity(ts, rest)),
+                    ("/tracking", tracking[i]),
+                ],
+            )
 
     def plan(
         self,
@@ -400,43 +485,47 @@ class Recorder:
         ``obstacles`` the ``(K, 5)`` snapshot it planned against; ``tree`` a
         ``kp.PlanTree`` in the planner's time base (``t = 0`` at the snapshot).
         """
+        start = time.perf_counter()
         t = self._check_time(t)
         t_effect = t if t_effect is None else float(t_effect)
-        self._cycles.log(
-            {
-                "t_snapshot": t,
-                "t_effect": t_effect,
-                "compute_ms": float(compute_ms),
-                "status": str(getattr(status, "value", status)),
-                "action": str(getattr(action, "value", action)),  # enum members by their value
-            },
-            log_time=self._ns(t),
-        )
-        self.messages += 1
+        ns = self._ns(t)
+        cycle = {
+            "t_snapshot": t,
+            "t_effect": t_effect,
+            "compute_ms": float(compute_ms),
+            "status": str(getattr(status, "value", status)),
+            "action": str(getattr(action, "value", action)),  # enum members by their value
+        }
+        self._log("/plan_cycles", json.dumps(cycle).encode(), ns)
+        sh = self._shapes
         horizon = 2.0
         if trajectory is not None:
             horizon = max(float(trajectory.t_end) - t, 0.5)
             ts = np.linspace(trajectory.t0, trajectory.t_end, max(2, int(trajectory.duration / 0.05) + 1))
             xy = trajectory.state(ts)[:, :2]
-            self._log_scene("/plan", t, [self._entity(t, "plan", lines=[self._line(xy, _PLAN, thickness=0.06)])])
+            self._log_scene("/plan", ns, [sh.heads["plan"] + sh.line(xy, _PLAN, thickness=0.06)])
         if obstacles is not None:
             obs = np.asarray(obstacles, dtype=np.float64).reshape(-1, 5)
-            lines = [self._line([o[:2], o[:2] + horizon * o[2:4]], _PREDICTION, thickness=0.03) for o in obs]
-            ends = [self._disc(*(o[:2] + horizon * o[2:4]), o[4], _PREDICTION, 0.02) for o in obs]
-            self._log_scene("/predictions", t, [self._entity(t, "predictions", lines=lines, cylinders=ends)])
+            k = len(obs)
+            ends = obs[:, :2] + horizon * obs[:, 2:4]
+            discs = sh.prediction_end.fill(k, x=ends[:, 0], y=ends[:, 1], sx=2.0 * obs[:, 4], sy=2.0 * obs[:, 4])
+            lines = sh.prediction_line.fill(k, ax=obs[:, 0], ay=obs[:, 1], bx=ends[:, 0], by=ends[:, 1])
+            self._log_scene("/predictions", ns, [sh.heads["predictions"] + discs + lines])
         if tree is not None and len(tree.parents) > 1:
-            self._log_scene("/tree", t, [self._entity(t, "tree", lines=[self._tree_lines(tree)])])
+            line = sh.line(_tree_segments(tree), _TREE, kind="LineList", thickness=0.015, z=0.01)
+            self._log_scene("/tree", ns, [sh.heads["tree"] + line])
+        self.busy_s += time.perf_counter() - start
 
-    def _tree_lines(self, tree):
-        """All tree edges as one line list, each edge sampled along its cubic."""
-        child = np.flatnonzero(np.asarray(tree.parents) >= 0)
-        s = np.linspace(0.0, 1.0, _EDGE_SAMPLES)[None, :] * np.asarray(tree.edge_durations)[child, None]
-        c = np.asarray(tree.edge_coeffs)[child]  # (n, 2, 4): per-axis cubic in local time
-        pos = c[:, None, :, 0] + s[..., None] * (
-            c[:, None, :, 1] + s[..., None] * (c[:, None, :, 2] + s[..., None] * c[:, None, :, 3])
-        )  # (n, samples, 2)
-        seg = np.stack([pos[:, :-1], pos[:, 1:]], axis=2).reshape(-1, 2)  # pairs for a line list
-        return self._line(seg, _TREE, kind="LineList", thickness=0.015, z=0.01)
+
+def _tree_segments(tree) -> np.ndarray:
+    """All tree edges as point pairs of a line list, each edge sampled along its cubic."""
+    child = np.flatnonzero(np.asarray(tree.parents) >= 0)
+    s = np.linspace(0.0, 1.0, _EDGE_SAMPLES)[None, :] * np.asarray(tree.edge_durations)[child, None]
+    c = np.asarray(tree.edge_coeffs)[child]  # (n, 2, 4): per-axis cubic in local time
+    pos = c[:, None, :, 0] + s[..., None] * (
+        c[:, None, :, 1] + s[..., None] * (c[:, None, :, 2] + s[..., None] * c[:, None, :, 3])
+    )  # (n, samples, 2)
+    return np.stack([pos[:, :-1], pos[:, 1:]], axis=2).reshape(-1, 2)
 
 
 def record_episode(
@@ -450,13 +539,16 @@ def record_episode(
     realtime: bool = False,
     linger: bool = False,
     start_ns: int | None = None,
+    compression: str | None = "lz4",
 ) -> RecordingSummary:
     """Write an :class:`~kinoplan.online.loop.EpisodeResult` to ``path`` (MCAP) and/or
     stream it to a live server.
 
     The per-tick log (``t``, ``pose``, ``velocity``, ``ref_pose``, ``ref_velocity``,
     ``command``), the simulator's obstacle history and every plan cycle (trajectory,
-    obstacle snapshot, tree when kept) become the channels of :data:`CHANNELS`.
+    obstacle snapshot, tree when kept) become the channels of :data:`CHANNELS`. All ticks
+    are encoded at once (:meth:`Recorder.ticks`), then logged in time order with the plan
+    cycles between them.
 
     Parameters
     ----------
@@ -465,7 +557,7 @@ def record_episode(
         MCAP file.
     field : kinoplan.Field, optional
         Default ``Field.msl()``.
-    live, host, port
+    live, host, port, compression
         See :class:`Recorder`.
     realtime : bool, default False
         Pace the messages at the episode's own speed (for ``live`` viewers).
@@ -476,18 +568,32 @@ def record_episode(
     Returns
     -------
     RecordingSummary
+        ``wall_s`` is the recorder's own time (encoding, logging, closing the file); with
+        ``realtime`` or ``linger`` the waits are not counted.
     """
     from ..world.field import Field
 
-    wall0 = time.perf_counter()
     field = field or Field.msl()
     robot_radius = float(getattr(result, "robot_radius", 0.25))
-    with Recorder(mcap=path, live=live, host=host, port=port, robot_radius=robot_radius, start_ns=start_ns) as rec:
+    opening = time.perf_counter()
+    rec = Recorder(
+        mcap=path,
+        live=live,
+        host=host,
+        port=port,
+        robot_radius=robot_radius,
+        start_ns=start_ns,
+        compression=compression,
+    )
+    opening = time.perf_counter() - opening  # a file and channels (a server): counted too
+    try:
         _replay(rec, result, field, realtime)
         messages = rec.messages
         if live and linger and sys.stdin is not None and sys.stdin.isatty():
             input("episode streamed; press Enter to stop the Foxglove server ")
-    return RecordingSummary(None if path is None else Path(path), messages, time.perf_counter() - wall0)
+    finally:
+        rec.close()
+    return RecordingSummary(None if path is None else Path(path), messages, opening + rec.busy_s)
 
 
 def _obstacle_rows(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -509,13 +615,23 @@ def _obstacle_rows(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _replay(rec: Recorder, result, field, realtime: bool) -> None:
-    rec.field(field, goal=getattr(result, "goal", None), t=0.0)
+    start = time.perf_counter()
     t = np.asarray(result.t, dtype=np.float64)
     pos, vel, radii = _obstacle_rows(result)
+    n = len(t)
+    k = len(radii)
+    obstacles = np.zeros((n, k, 5))
+    if k and n:
+        obstacles[:, :, :2], obstacles[:, :, 2:4], obstacles[:, :, 4] = pos, vel, radii
+    encoded = rec._encode_ticks(
+        t, result.pose, result.velocity, result.ref_pose, result.ref_velocity, result.command, obstacles
+    )
+    rec.busy_s += time.perf_counter() - start
+    rec.field(field, goal=getattr(result, "goal", None), t=0.0)
     plans: list[Any] = sorted(result.plans, key=lambda p: p.t_snapshot)
     k_plan = 0
     wall0 = time.perf_counter()
-    for i, ti in enumerate(t):
+    for ti, (ns, messages) in zip(t.tolist(), encoded, strict=True):
         while k_plan < len(plans) and plans[k_plan].t_snapshot <= ti + 1e-9:
             p = plans[k_plan]
             rec.plan(
@@ -529,18 +645,11 @@ def _replay(rec: Recorder, result, field, realtime: bool) -> None:
                 tree=p.tree,
             )
             k_plan += 1
-        n = len(radii)
-        obstacles = np.column_stack([pos[i], vel[i], radii]) if n else np.zeros((0, 5))
-        rec.tick(
-            ti,
-            pose=result.pose[i],
-            velocity=result.velocity[i],
-            ref_pose=result.ref_pose[i],
-            ref_velocity=result.ref_velocity[i],
-            command=result.command[i],
-            obstacles=obstacles,
-        )
+        start = time.perf_counter()
+        for topic, data in messages:
+            rec._log(topic, data, ns)
+        rec.busy_s += time.perf_counter() - start
         if realtime:
-            delay = wall0 + float(ti) - time.perf_counter()
+            delay = wall0 + ti - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)
