@@ -21,7 +21,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from .episode import _Progress, episode, record_outputs, summary_line, write_outputs
+from .episode import _Progress, episode, episode_goal, record_outputs, start_live, summary_line, write_outputs
 
 __all__ = ["run"]
 
@@ -61,11 +61,25 @@ def run(
         f"(seed {seed}, {clock} clock, {preset} settings, {sim})"
     )
     bar = _Progress(40.0 if max_time is None else max_time, "episode")
+    from ..sim import paper_config
+
+    live = start_live(recording, clock=clock, robot_radius=paper_config().robot_radius, goal=episode_goal())
     tick = time.perf_counter()
     try:
         result = episode(
-            seed=seed, planner="kinoplan", clock=clock, sections=sections, keep_tree=True, progress=bar, simulator=sim
+            seed=seed,
+            planner="kinoplan",
+            clock=clock,
+            sections=sections,
+            keep_tree=True,
+            progress=bar,
+            simulator=sim,
+            on_tick=live,
         )
+    except BaseException:
+        if live is not None:
+            live.recorder.close()
+        raise
     finally:
         bar.close()
     wall = time.perf_counter() - tick
@@ -73,7 +87,7 @@ def run(
     print(summary_line(result.metrics))
     files = [write_outputs(result, out)]
     if recording:  # --record / --live (Foxglove)
-        files.extend(record_outputs(result, recording, wall))
+        files.extend(record_outputs(result, recording, wall, live))
     steps = [
         ("tracking.png", viz.plot_tracking),
         ("snapshots.png", viz.plot_snapshots),

@@ -24,7 +24,7 @@ from ..sim import PAPER_GOAL, paper_config
 from . import settings
 from .simulators import make_simulator, simulator_metrics
 
-__all__ = ["episode", "load_config", "record_outputs", "run_cli", "write_outputs"]
+__all__ = ["episode", "episode_goal", "load_config", "record_outputs", "run_cli", "start_live", "write_outputs"]
 
 
 def load_config(path: str | Path | None) -> dict:
@@ -33,6 +33,11 @@ def load_config(path: str | Path | None) -> dict:
     if path is None:
         return {}
     return settings.load(path).sections()
+
+
+def episode_goal(goal_heading: float = math.pi / 2) -> np.ndarray:
+    """The paper's goal pose ``[x, y, θ]``: the far corner, arriving facing ``goal_heading``."""
+    return np.array([PAPER_GOAL[0], PAPER_GOAL[1], goal_heading])
 
 
 def episode(
@@ -48,6 +53,7 @@ def episode(
     goal_heading: float = math.pi / 2,
     progress=None,
     simulator: str = "kinematic",
+    on_tick=None,
 ) -> EpisodeResult:
     """Run the paper's scenario once and return the :class:`EpisodeResult`.
 
@@ -58,7 +64,8 @@ def episode(
     ``obstacle_speed``, ``tree_size`` and ``clock`` override them only when not ``None``.
     ``simulator`` is ``"kinematic"`` or ``"mujoco"``
     (:func:`~kinoplan.experiments.simulators.make_simulator`); the metrics then also say
-    which, with the simulator's own extra metrics.
+    which, with the simulator's own extra metrics. ``on_tick`` is passed to
+    :func:`~kinoplan.online.loop.run_episode` (e.g. :func:`start_live`'s stream).
     """
     sections = dict(sections or {})
     online = sections.get("online", OnlineConfig())
@@ -76,7 +83,7 @@ def episode(
     # so every planner meets the same episode for the same seed.
     sim_seed, planner_seed = np.random.SeedSequence(seed).spawn(2)
     sim = make_simulator(simulator, np.random.default_rng(sim_seed), sim_cfg)
-    goal_pose = np.array([PAPER_GOAL[0], PAPER_GOAL[1], goal_heading])
+    goal_pose = episode_goal(goal_heading)
     result = run_episode(
         sim,
         goal_pose,
@@ -85,6 +92,7 @@ def episode(
         rng=np.random.default_rng(planner_seed),
         keep_tree=keep_tree,
         progress=progress,
+        on_tick=on_tick,
     )
     result.metrics.update(simulator_metrics(sim))
     return result
@@ -107,27 +115,57 @@ def write_outputs(result: EpisodeResult, out: Path) -> Path:
     return path
 
 
-def record_outputs(result: EpisodeResult, recording: dict, episode_wall_s: float) -> list[Path]:
-    """``--record FILE.mcap`` / ``--live``: write the episode for Foxglove, after the run
-    (the episode itself is not slowed), and report what that cost against its wall time.
+def start_live(recording: dict | None, *, clock: str, robot_radius: float = 0.25, goal=None):
+    """``--live``: a :class:`~kinoplan.recording.TickStream` for ``episode(on_tick=...)``,
+    serving ``ws://host:port`` (and writing ``--record``'s file too) tick by tick while
+    the episode runs; ``None`` without ``--live``.
 
-    ``--live`` serves ``ws://host:port`` and streams the episode at its own pace; on a
-    terminal the server stays up until Enter, so a viewer can still scrub the last frame.
+    On the simulated clock the stream holds each tick until its time has come, so the
+    episode plays at its own speed for the viewer (its results do not change).
     """
-    from ..recording import record_episode
+    if not recording or not recording.get("live"):
+        return None
+    from ..recording import Recorder, TickStream
 
-    path, live = recording.get("path"), bool(recording.get("live"))
-    if live:
-        print(f"Foxglove live: open connection ws://{recording['host']}:{recording['port']}")
-    summary = record_episode(
-        result, path, live=live, host=recording["host"], port=recording["port"], realtime=live, linger=live
+    rec = Recorder(
+        mcap=recording.get("path"),
+        live=True,
+        host=recording["host"],
+        port=recording["port"],
+        robot_radius=robot_radius,
     )
-    if path is not None:
-        share = 100.0 * summary.wall_s / episode_wall_s if episode_wall_s > 0 else float("nan")
-        print(
-            f"recording -> {path} ({summary.messages} messages, {summary.wall_s * 1e3:.0f} ms, "
-            f"{share:.1f} % of the episode's {episode_wall_s:.2f} s wall time)"
-        )
+    print(f"Foxglove live: open connection ws://{recording['host']}:{rec.port}", flush=True)
+    return TickStream(rec, goal=goal, realtime=clock == "sim")
+
+
+def record_outputs(result: EpisodeResult, recording: dict, episode_wall_s: float, live=None) -> list[Path]:
+    """``--record FILE.mcap`` / ``--live``: report what recording cost against the
+    episode's wall time, and return the file written.
+
+    Without ``live`` the finished episode is written now, all ticks at once (the episode
+    itself was not slowed). With ``live`` (:func:`start_live`'s stream, already fed tick
+    by tick) the server stays up until Enter on a terminal, so a viewer can still scrub
+    the last frame, then the file is finished. The share excludes the stream's waits.
+    """
+    path = recording.get("path")
+    if live is None:
+        from ..recording import record_episode
+
+        summary = record_episode(result, path, start_ns=None)
+        messages, cost, own, how = summary.messages, summary.wall_s, episode_wall_s, "after the run"
+    else:
+        rec = live.recorder
+        try:
+            if sys.stdin is not None and sys.stdin.isatty():
+                input("episode streamed; press Enter to stop the Foxglove server ")
+        finally:
+            rec.close()
+        messages, cost, own, how = rec.messages, rec.busy_s, episode_wall_s - live.slept_s, "tick by tick"
+    share = 100.0 * cost / own if own > 0 else float("nan")
+    print(
+        f"recording -> {path or 'live only'} ({messages} messages, {cost * 1e3:.0f} ms {how}, "
+        f"{share:.1f} % of the episode's {own:.2f} s wall time)"
+    )
     return [] if path is None else [Path(path)]
 
 
@@ -194,23 +232,33 @@ def run_cli(args, resolved: settings.Settings | None = None) -> dict:
     online = resolved.online
     sim = getattr(args, "sim", "kinematic")
     bar = _Progress(online.max_time, f"simulate ({args.planner}, {online.clock} clock, {sim})")
-    recording = getattr(args, "record", None) is not None or getattr(args, "live", False)
+    recording = None
+    if getattr(args, "record", None) is not None or getattr(args, "live", False):
+        recording = {"path": args.record, "live": args.live, "host": args.host, "port": args.port}
+    sections = resolved.sections()
+    radius = (sections.get("sim") or paper_config()).robot_radius
+    live = start_live(recording, clock=online.clock, robot_radius=radius, goal=episode_goal())
     tick = time.perf_counter()
     try:
         result = episode(
             seed=args.seed,
             planner=args.planner,
-            sections=resolved.sections(),
+            sections=sections,
             progress=bar,
-            keep_tree=recording,
+            keep_tree=recording is not None,
             simulator=sim,
+            on_tick=live,
         )
+    except BaseException:
+        if live is not None:
+            live.recorder.close()
+        raise
     finally:
         bar.close()
     wall = time.perf_counter() - tick
     path = write_outputs(result, args.out)
     print(summary_line(result.metrics))
     if recording:
-        record_outputs(result, {"path": args.record, "live": args.live, "host": args.host, "port": args.port}, wall)
+        record_outputs(result, recording, wall, live)
     print(f"metrics -> {path}")
     return result.metrics

@@ -19,7 +19,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -30,7 +30,25 @@ from .navigator import Navigator, NavStatus, PlanRecord
 from .protocol import Planner
 from .safety import Action
 
-__all__ = ["EpisodeResult", "PlanRecord", "run_episode"]
+__all__ = ["EpisodeResult", "PlanRecord", "TickRecord", "run_episode"]
+
+
+class TickRecord(NamedTuple):
+    """What one control tick saw and did, for ``run_episode(on_tick=...)``: time ``t`` [s],
+    measured ``pose`` and world-frame ``velocity`` ``(3,)``, the reference ``ref_pose`` and
+    ``ref_velocity`` at ``t``, the body-frame ``command`` ``[u, v, r]``, the ``obstacles``
+    observed ``(K, 5)``, the Navigator's ``status`` and the plan cycles that finished since
+    the previous tick (``plans``)."""
+
+    t: float
+    pose: np.ndarray
+    velocity: np.ndarray
+    ref_pose: np.ndarray
+    ref_velocity: np.ndarray
+    command: np.ndarray
+    obstacles: np.ndarray
+    status: NavStatus
+    plans: list[PlanRecord]
 
 
 @dataclass
@@ -76,6 +94,7 @@ def run_episode(
     keep_tree: bool = False,
     progress: Callable[[float], None] | None = None,
     log: bool = True,
+    on_tick: Callable[[TickRecord], None] | None = None,
 ) -> EpisodeResult:
     """Drive ``sim``'s robot to ``goal_pose`` ``[x, y, θ]`` through a :class:`Navigator`.
 
@@ -97,6 +116,10 @@ def run_episode(
     log : bool
         Keep the per-tick log (pose, reference, command); ``False`` keeps memory flat for
         long runs (metrics only).
+    on_tick : callable, optional
+        Called with a :class:`TickRecord` at every control tick, after the command is
+        computed and before the simulator steps (live viewers, recorders). On the wall
+        clock its time counts against the tick, like the loop's own work.
 
     Returns
     -------
@@ -139,6 +162,7 @@ def run_episode(
             keep_tree=keep_tree,
         )
     runner = _Runner(sim, nav, config, goal_pose, substeps, progress, log)
+    runner.on_tick = on_tick
     try:
         return runner.run()
     finally:
@@ -161,6 +185,8 @@ class _Runner:
         self.path_length = 0.0
         self.max_speed = 0.0
         self.track_err: list[float] = []
+        self.on_tick: Callable[[TickRecord], None] | None = None
+        self._plans_seen = 0
 
     def tick(self, t: float) -> None:
         sim, nav = self.sim, self.nav
@@ -168,17 +194,22 @@ class _Runner:
         pose = np.asarray(snap.robot_pose, dtype=np.float64)
         vel = np.asarray(snap.robot_velocity, dtype=np.float64)
         tick = time.perf_counter()
-        cmd = nav.update(t, pose, vel, _observation(snap))
+        observed = _observation(snap)
+        cmd = nav.update(t, pose, vel, observed)
         self.update_ms.append((time.perf_counter() - tick) * 1e3)
         ref = nav.reference
         name = cmd.status.name
         self.status_counts[name] = self.status_counts.get(name, 0) + 1
         ref_pose = ref.pose(t) if ref is not None else pose
         self.track_err.append(float(np.hypot(*(pose[:2] - ref_pose[:2]))))
-        if self.keep_log:
+        if self.keep_log or self.on_tick is not None:
             ref_vel = ref.velocity(t) if ref is not None else np.zeros(3)
+        if self.keep_log:
             self.log.append((t, pose, vel, ref_pose, ref_vel, cmd.body))
             self.statuses.append(cmd.status)
+        if self.on_tick is not None:
+            plans, self._plans_seen = self.plans[self._plans_seen :], len(self.plans)
+            self.on_tick(TickRecord(t, pose, vel, ref_pose, ref_vel, cmd.body, observed, cmd.status, plans))
         before = pose[:2]
         for _ in range(self.substeps):
             sim.step(cmd.body)

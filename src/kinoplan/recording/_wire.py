@@ -46,6 +46,7 @@ __all__ = [
     "vector3",
 ]
 
+_F64_AT = struct.Struct("<d")
 _LEN = 2  # wire type: length-delimited
 _F64 = 1  # wire type: 64-bit
 
@@ -149,12 +150,14 @@ def cylinder(x, y, z, sx, sy, sz, rgba) -> Piece:
 LINE_TYPES = {"LineStrip": 0, "LineLoop": 1, "LineList": 2}
 
 
+@functools.lru_cache(maxsize=256)
 def _line_head(kind: str, thickness: float) -> bytes:
     body, _ = cat(enum(1, LINE_TYPES[kind]), pose(2, 0.0, 0.0, 0.0), double(3, thickness))
     return body
 
 
-def line_prefix(kind: str, thickness: float, n_points: int, point_size: int, rgba) -> bytes:
+@functools.lru_cache(maxsize=4096)
+def line_prefix(kind: str, thickness: float, n_points: int, point_size: int, rgba: tuple) -> bytes:
     """The bytes of a ``SceneEntity.lines`` element (field 11) that come before its
     ``n_points`` points of ``point_size`` bytes each; :func:`line_suffix` follows them."""
     head = _line_head(kind, thickness)
@@ -162,7 +165,8 @@ def line_prefix(kind: str, thickness: float, n_points: int, point_size: int, rgb
     return _key(11, _LEN) + varint(len(head) + n_points * point_size + len(tail)) + head
 
 
-def line_suffix(rgba) -> bytes:
+@functools.lru_cache(maxsize=256)
+def line_suffix(rgba: tuple) -> bytes:
     body, _ = color(6, rgba)
     return body
 
@@ -220,6 +224,8 @@ class Layout:
         self.slots = tuple(slots)
         self._index = {name: j for j, name in enumerate(slots)}
         self._template = np.frombuffer(data, dtype=np.uint8)
+        self._bytes = data
+        self._offsets = slots
         # The byte columns of every slot, in slot order: one fancy assignment writes them all.
         self._columns = (np.asarray(list(slots.values()), dtype=np.intp)[:, None] + np.arange(8)).ravel()
 
@@ -227,6 +233,12 @@ class Layout:
         """``n`` records, slot by slot from scalars or length-``n`` arrays, as one blob
         (a slot not given keeps the template's value, 0.0)."""
         n = int(n)
+        if n == 1:  # one record (a live tick): struct beats NumPy's per-call overhead
+            buf = bytearray(self._bytes)
+            offsets = self._offsets
+            for name, value in values.items():
+                _F64_AT.pack_into(buf, offsets[name], np.asarray(value, dtype=np.float64).reshape(-1)[0])
+            return bytes(buf)
         raw = np.tile(self._template, (n, 1))
         if n and values:
             numbers = np.zeros((n, len(self.slots)), dtype="<f8")

@@ -50,7 +50,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from . import _wire as w
 
-__all__ = ["CHANNELS", "Recorder", "RecordingSummary", "record_episode"]
+__all__ = ["CHANNELS", "Recorder", "RecordingSummary", "TickStream", "record_episode"]
 
 #: Topic -> schema name, for readers and tests.
 CHANNELS: dict[str, str] = {
@@ -526,6 +526,75 @@ def _tree_segments(tree) -> np.ndarray:
         c[:, None, :, 1] + s[..., None] * (c[:, None, :, 2] + s[..., None] * c[:, None, :, 3])
     )  # (n, samples, 2)
     return np.stack([pos[:, :-1], pos[:, 1:]], axis=2).reshape(-1, 2)
+
+
+class TickStream:
+    """Every control tick to a :class:`Recorder` as it happens: ``run_episode(on_tick=...)``.
+
+    At each :class:`~kinoplan.online.loop.TickRecord` it logs the plan cycles finished
+    since the previous tick, then the tick itself, so a live viewer (``Recorder(live=True)``)
+    watches the episode while it runs, not after.
+
+    Parameters
+    ----------
+    recorder : Recorder
+    field : kinoplan.Field, optional
+        Logged with ``goal`` at the first tick; default ``Field.msl()``.
+    goal : (3,) array_like, optional
+    realtime : bool, default False
+        Hold each tick until its time has come on the wall clock (counted from the first
+        tick): an episode on the simulated clock then plays at its own speed for viewers.
+
+    Attributes
+    ----------
+    ticks : int
+    slept_s : float
+        Wall time [s] spent waiting for ``realtime``.
+    """
+
+    def __init__(self, recorder: Recorder, *, field=None, goal=None, realtime: bool = False):
+        self.recorder = recorder
+        self.field = field
+        self.goal = None if goal is None else np.asarray(goal, dtype=np.float64)
+        self.realtime = bool(realtime)
+        self.ticks = 0
+        self.slept_s = 0.0
+        self._wall0: float | None = None
+        self._t0 = 0.0
+
+    def __call__(self, tick) -> None:
+        rec = self.recorder
+        if self._wall0 is None:
+            from ..world.field import Field
+
+            self._wall0, self._t0 = time.perf_counter(), float(tick.t)
+            rec.field(self.field or Field.msl(), goal=self.goal, t=tick.t)
+        for p in tick.plans:
+            rec.plan(
+                p.t_snapshot,
+                status=p.status,
+                action=p.action,
+                compute_ms=p.compute_ms,
+                t_effect=p.t_effect,
+                trajectory=p.trajectory,
+                obstacles=p.obstacles,
+                tree=p.tree,
+            )
+        rec.tick(
+            tick.t,
+            pose=tick.pose,
+            velocity=tick.velocity,
+            ref_pose=tick.ref_pose,
+            ref_velocity=tick.ref_velocity,
+            command=tick.command,
+            obstacles=tick.obstacles,
+        )
+        self.ticks += 1
+        if self.realtime:
+            delay = self._wall0 + (float(tick.t) - self._t0) - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+                self.slept_s += delay
 
 
 def record_episode(
