@@ -175,13 +175,20 @@ def _parser() -> argparse.ArgumentParser:
             "soak-drive",
             "sweep",
             "physics",
+            "recording",
         ],
-        help="orca-world, soak, soak-drive, sweep and physics are not part of 'all' (they take minutes to an "
-        "hour; physics needs the mujoco and gym extras)",
+        help="orca-world, soak, soak-drive, sweep, physics and recording are not part of 'all' (they take "
+        "minutes to an hour; physics needs the mujoco and gym extras, recording the foxglove extra)",
     )
     b.add_argument("--out", type=Path, default=Path("out/bench"))
     b.add_argument("--quick", action="store_true")
-    b.add_argument("--episodes", type=_int_in(1, MAX_EPISODES), default=20, help="per planner (at most 1000)")
+    b.add_argument(
+        "--episodes",
+        type=_int_in(1, MAX_EPISODES),
+        default=20,
+        help="per planner (at most 1000); bench recording: seeds on the simulated clock (at most 5; 2 of them "
+        "also on the wall clock)",
+    )
     b.add_argument("--seed", type=_seed, default=0)
     b.add_argument("--sim", choices=["kinematic", "mujoco"], default="kinematic", help="simulator for bench online")
     b.add_argument(

@@ -144,12 +144,14 @@ def _disc(x, y, radius, rgba, height=_HEIGHT):
     )
 
 
-def _line(xy, rgba, kind, thickness, z):
+def _line(xy, rgba, kind, thickness, z, *, raised=True):
+    """A line at height ``z``: its pose raised (``raised``, as the recorder writes lines of
+    any length) or its points."""
     return fm.LinePrimitive(
         type=getattr(fm.LinePrimitiveLineType, kind),
-        pose=_pose(0.0, 0.0, 0.0),
+        pose=_pose(0.0, 0.0, z if raised else 0.0),
         thickness=thickness,
-        points=[fm.Point3(x=float(x), y=float(y), z=z) for x, y in np.asarray(xy).reshape(-1, 2)],
+        points=[fm.Point3(x=float(x), y=float(y), z=0.0 if raised else z) for x, y in np.asarray(xy).reshape(-1, 2)],
         color=_color(rgba),
     )
 
@@ -206,7 +208,7 @@ def test_tick_messages_match_the_sdk_encoding(rec):
                 frame_id="field",
                 id="robot",
                 cylinders=[_disc(1.0, -2.0, 0.26, _ROBOT)],
-                lines=[_line(heading, (0, 0, 0, 1), "LineStrip", 0.04, _HEIGHT + 0.01)],
+                lines=[_line(heading, (0, 0, 0, 1), "LineStrip", 0.04, _HEIGHT + 0.01, raised=False)],
             ),
             fm.SceneEntity(
                 timestamp=_ts(ns),
@@ -257,7 +259,7 @@ def test_plan_and_field_messages_match_the_sdk_encoding(rec):
     got = {topic: data for topic, data, _ in log}
     assert set(got) == {"/plan_cycles", "/plan", "/predictions", "/tree", "/field"}
     ns = START + 500_000_000
-    ts = np.linspace(0.5, 1.5, 21)
+    ts = np.linspace(0.5, 1.5, 11)  # every 0.1 s
     plan = fm.SceneUpdate(
         entities=[
             fm.SceneEntity(
@@ -277,7 +279,7 @@ def test_plan_and_field_messages_match_the_sdk_encoding(rec):
                 frame_id="field",
                 id="predictions",
                 cylinders=[_disc(ends[0, 0], ends[0, 1], 0.3, _PREDICTION, 0.02)],
-                lines=[_line([obs[0, :2], ends[0]], _PREDICTION, "LineStrip", 0.03, 0.02)],
+                lines=[_line([obs[0, :2], ends[0]], _PREDICTION, "LineStrip", 0.03, 0.02, raised=False)],
             )
         ]
     )
@@ -290,7 +292,7 @@ def test_plan_and_field_messages_match_the_sdk_encoding(rec):
                 timestamp=_ts(ns),
                 frame_id="field",
                 id="tree",
-                lines=[_line(_tree_segments(Tree()), _TREE, "LineList", 0.015, 0.01)],
+                lines=[_line(_tree_segments([Tree()])[0], _TREE, "LineList", 0.015, 0.01)],
             )
         ]
     )

@@ -93,6 +93,12 @@ def run(
         from . import bench_soak
 
         results["soak"] = bench_soak.run(out, plans=1_000 if quick else 10_000, seed=seed)
+    if suite == "recording":  # not part of "all": it needs the foxglove extra
+        from . import bench_recording
+
+        n = 2 if quick else min(episodes, 5)
+        seeds = tuple(range(seed, seed + n))
+        results["recording"] = bench_recording.run(out, seeds=seeds, wall_seeds=seeds[:1] if quick else seeds[:2])
     if suite == "soak-drive":  # an hour of simulated driving through one Navigator
         from . import bench_soak_drive
 

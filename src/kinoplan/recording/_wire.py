@@ -38,6 +38,7 @@ __all__ = [
     "line_suffix",
     "message",
     "point",
+    "point_xy",
     "pose",
     "quaternion",
     "string",
@@ -134,6 +135,12 @@ def point(x="x", y="y", z="z") -> Piece:
     return vector3(5, x, y, z)
 
 
+def point_xy() -> Piece:
+    """A ``LinePrimitive.points`` element in the line's plane: ``x``, ``y`` slots and no
+    ``z`` (0, the line's pose gives the height): 20 bytes instead of 29."""
+    return message(5, double(1, "x"), double(2, "y"))
+
+
 def cylinder(x, y, z, sx, sy, sz, rgba) -> Piece:
     """One ``SceneEntity.cylinders`` element (field 10, ``foxglove.CylinderPrimitive``)."""
     return message(
@@ -151,16 +158,17 @@ LINE_TYPES = {"LineStrip": 0, "LineLoop": 1, "LineList": 2}
 
 
 @functools.lru_cache(maxsize=256)
-def _line_head(kind: str, thickness: float) -> bytes:
-    body, _ = cat(enum(1, LINE_TYPES[kind]), pose(2, 0.0, 0.0, 0.0), double(3, thickness))
+def _line_head(kind: str, thickness: float, z: float = 0.0) -> bytes:
+    body, _ = cat(enum(1, LINE_TYPES[kind]), pose(2, 0.0, 0.0, z), double(3, thickness))
     return body
 
 
 @functools.lru_cache(maxsize=4096)
-def line_prefix(kind: str, thickness: float, n_points: int, point_size: int, rgba: tuple) -> bytes:
+def line_prefix(kind: str, thickness: float, n_points: int, point_size: int, rgba: tuple, z: float = 0.0) -> bytes:
     """The bytes of a ``SceneEntity.lines`` element (field 11) that come before its
-    ``n_points`` points of ``point_size`` bytes each; :func:`line_suffix` follows them."""
-    head = _line_head(kind, thickness)
+    ``n_points`` points of ``point_size`` bytes each, the line's pose raised by ``z``;
+    :func:`line_suffix` follows them."""
+    head = _line_head(kind, thickness, z)
     tail = line_suffix(rgba)
     return _key(11, _LEN) + varint(len(head) + n_points * point_size + len(tail)) + head
 
@@ -176,10 +184,11 @@ def line_piece(kind: str, thickness: float, points: list[Piece], rgba) -> Piece:
     return message(11, enum(1, LINE_TYPES[kind]), pose(2, 0.0, 0.0, 0.0), double(3, thickness), *points, color(6, rgba))
 
 
-def line(kind: str, thickness: float, points_blob: bytes, n_points: int, rgba) -> bytes:
-    """A whole ``SceneEntity.lines`` element around already-encoded points."""
+def line(kind: str, thickness: float, points_blob: bytes, n_points: int, rgba, z: float = 0.0) -> bytes:
+    """A whole ``SceneEntity.lines`` element around already-encoded points (see
+    :func:`point_xy`), at height ``z``."""
     size = len(points_blob) // n_points if n_points else 0
-    return line_prefix(kind, thickness, n_points, size, rgba) + points_blob + line_suffix(rgba)
+    return line_prefix(kind, thickness, n_points, size, rgba, z) + points_blob + line_suffix(rgba)
 
 
 @functools.lru_cache(maxsize=64)
@@ -222,12 +231,18 @@ class Layout:
         data, slots = piece
         self.size = len(data)
         self.slots = tuple(slots)
-        self._index = {name: j for j, name in enumerate(slots)}
         self._template = np.frombuffer(data, dtype=np.uint8)
         self._bytes = data
         self._offsets = slots
-        # The byte columns of every slot, in slot order: one fancy assignment writes them all.
-        self._columns = (np.asarray(list(slots.values()), dtype=np.intp)[:, None] + np.arange(8)).ravel()
+        # The slots as fields of a structured view over the records' bytes.
+        self._dtype = np.dtype(
+            {
+                "names": list(slots),
+                "formats": ["<f8"] * len(slots),
+                "offsets": list(slots.values()),
+                "itemsize": len(data),
+            }
+        )
 
     def fill(self, n: int, **values) -> bytes:
         """``n`` records, slot by slot from scalars or length-``n`` arrays, as one blob
@@ -239,10 +254,9 @@ class Layout:
             for name, value in values.items():
                 _F64_AT.pack_into(buf, offsets[name], np.asarray(value, dtype=np.float64).reshape(-1)[0])
             return bytes(buf)
-        raw = np.tile(self._template, (n, 1))
-        if n and values:
-            numbers = np.zeros((n, len(self.slots)), dtype="<f8")
-            for name, value in values.items():
-                numbers[:, self._index[name]] = value
-            raw[:, self._columns] = numbers.view(np.uint8)
+        raw = np.empty((n, self.size), dtype=np.uint8)
+        raw[:] = self._template
+        view = raw.reshape(-1).view(self._dtype)
+        for name, value in values.items():
+            view[name] = value
         return raw.tobytes()

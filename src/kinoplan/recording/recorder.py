@@ -43,7 +43,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -95,6 +95,8 @@ _HEADING = (0.0, 0.0, 0.0, 1.0)
 
 #: Height [m] of the discs drawn for robots (MSL robots are at most 0.8 m tall).
 _HEIGHT = 0.4
+#: Sampling step [s] of the plan drawn on ``/plan`` (a polyline through the cubics).
+_PLAN_DT = 0.1
 #: Samples per tree edge (each edge is a cubic): 3 points show its bend at field scale.
 _EDGE_SAMPLES = 3
 
@@ -120,7 +122,7 @@ class _Shapes:
     def __init__(self, robot_radius: float):
         d = 2.0 * robot_radius
         top = _HEIGHT + 0.01
-        self.point = w.Layout(w.point())
+        self.point = w.Layout(w.point_xy())
         self.tf = w.Layout(
             w.cat(
                 w.string(2, "field"),
@@ -154,8 +156,8 @@ class _Shapes:
     def line(self, xy: np.ndarray, rgba, *, kind: str = "LineStrip", thickness: float = 0.04, z: float = 0.02) -> bytes:
         """A line through the rows of ``xy`` ``(M, 2)``."""
         n = len(xy)
-        blob = self.point.fill(n, x=xy[:, 0], y=xy[:, 1], z=z) if n else b""
-        return w.line(kind, thickness, blob, n, rgba)
+        blob = self.point.fill(n, x=xy[:, 0], y=xy[:, 1]) if n else b""
+        return w.line(kind, thickness, blob, n, rgba, z)
 
 
 def _entity(ts: bytes, rest: bytes) -> bytes:
@@ -199,11 +201,13 @@ def _array(name: str, value, n: int, width: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class RecordingSummary:
-    """What a recording wrote: its file (or ``None``), message count, wall time [s]."""
+    """What a recording wrote: its file (or ``None``), message count, and its own wall
+    time and the process's CPU time during it [s]."""
 
     path: Path | None
     messages: int
     wall_s: float
+    cpu_s: float = 0.0
 
 
 class Recorder:
@@ -229,8 +233,10 @@ class Recorder:
     start_ns : int, optional
         Wall time [ns since the epoch] of ``t = 0``; default: now.
     compression : {"zstd", "lz4", None}, default "lz4"
-        MCAP chunk compression. LZ4 costs a third of zstd's time per chunk for files about
-        1.5 times larger; Foxglove reads both.
+        MCAP chunk compression. Measured on an episode's recording (``kinoplan bench
+        recording``'s episodes): LZ4 costs about half of zstd's CPU time for a file 1.3
+        times larger (1.05 against 0.82 MB), and 2.5 times smaller than none; Foxglove
+        reads all three.
     server_listener : foxglove.websocket.ServerListener, optional
         Callbacks of the live server (subscriptions), passed to ``foxglove.start_server``.
 
@@ -241,6 +247,9 @@ class Recorder:
     busy_s : float
         Wall time [s] spent inside this recorder's logging calls: what recording cost the
         caller's thread.
+    busy_cpu_s : float
+        The process's CPU time [s] during the same calls (compression and server threads
+        included; unlike ``busy_s``, not inflated when other processes share the cores).
 
     Examples
     --------
@@ -278,6 +287,7 @@ class Recorder:
         self.path = None if mcap is None else Path(mcap)
         self.messages = 0
         self.busy_s = 0.0
+        self.busy_cpu_s = 0.0
         self._shapes = _Shapes(self.robot_radius)
         self._ctx = fox.Context()
         self._writer = None
@@ -319,11 +329,11 @@ class Recorder:
 
     def close(self) -> None:
         """Finish the MCAP file and stop the server (idempotent)."""
-        start = time.perf_counter()
+        start = self._clock()
         if self._writer is not None:
             self._writer.close()
             self._writer = None
-            self.busy_s += time.perf_counter() - start
+            self._account(start)
         if self._server is not None:
             self._server.stop()
             self._server = None
@@ -335,6 +345,14 @@ class Recorder:
         self.close()
 
     # ------------------------------------------------------------------ primitives
+    @staticmethod
+    def _clock() -> tuple[float, float]:
+        return time.perf_counter(), time.process_time()
+
+    def _account(self, start: tuple[float, float]) -> None:
+        self.busy_s += time.perf_counter() - start[0]
+        self.busy_cpu_s += time.process_time() - start[1]
+
     def _ns(self, t: float) -> int:
         return self.start_ns + round(float(t) * 1e9)
 
@@ -355,7 +373,7 @@ class Recorder:
     # ------------------------------------------------------------------ what is logged
     def field(self, field, goal=None, t: float = 0.0) -> None:
         """The field's lines (``kp.Field``: floor and play area) and the goal, at ``t``."""
-        start = time.perf_counter()
+        start = self._clock()
         t = self._check_time(t)
         sh = self._shapes
         hl, hw = 0.5 * field.length, 0.5 * field.width
@@ -387,7 +405,7 @@ class Recorder:
             disc = w.cylinder(float(g[0]), float(g[1]), 0.01, d, d, 0.02, _GOAL)[0]
             rests.append(sh.heads["goal"] + arrow + disc)
         self._log_scene("/field", self._ns(t), rests)
-        self.busy_s += time.perf_counter() - start
+        self._account(start)
 
     def tick(self, t, *, pose, velocity, ref_pose, ref_velocity, command, obstacles=None) -> None:
         """One control tick at ``t`` [s]: measured ``pose`` ``[x, y, θ]`` and world-frame
@@ -408,13 +426,15 @@ class Recorder:
     def ticks(self, t, *, pose, velocity, ref_pose, ref_velocity, command, obstacles=None) -> None:
         """N control ticks at once, encoded in bulk: ``t`` ``(N,)`` increasing, ``pose`` etc.
         ``(N, 3)``, ``obstacles`` ``(N, K, 5)`` (the same K obstacles at every tick)."""
-        start = time.perf_counter()
+        start = self._clock()
         for ns, messages in self._encode_ticks(t, pose, velocity, ref_pose, ref_velocity, command, obstacles):
             for topic, data in messages:
                 self._log(topic, data, ns)
-        self.busy_s += time.perf_counter() - start
+        self._account(start)
 
-    def _encode_ticks(self, t, pose, velocity, ref_pose, ref_velocity, command, obstacles):
+    def _encode_ticks(
+        self, t, pose, velocity, ref_pose, ref_velocity, command, obstacles
+    ) -> list[tuple[int, list[tuple[str, bytes]]]]:
         """Per tick: ``(log time [ns], [(topic, bytes), ...])``; the numbers of all N ticks
         are written into their message templates at once."""
         t = np.asarray(t, dtype=np.float64).reshape(-1)
@@ -441,14 +461,15 @@ class Recorder:
         discs = sh.obstacle.fill(n * k, x=flat[:, 0], y=flat[:, 1], sx=2.0 * flat[:, 4], sy=2.0 * flat[:, 4])
         # Velocities as segments one second long: the constant-velocity model the planner uses.
         seg = np.stack([flat[:, :2], flat[:, :2] + flat[:, 2:4]], axis=1).reshape(-1, 2)
-        points = sh.point.fill(2 * n * k, x=seg[:, 0], y=seg[:, 1], z=_HEIGHT + 0.01)
+        points = sh.point.fill(2 * n * k, x=seg[:, 0], y=seg[:, 1])
         if k:
-            line_head = w.line_prefix("LineList", 0.04, 2 * k, sh.point.size, _OBSTACLE)
+            line_head = w.line_prefix("LineList", 0.04, 2 * k, sh.point.size, _OBSTACLE, _HEIGHT + 0.01)
             line_tail = w.line_suffix(_OBSTACLE)
         tracking = _tracking_rows(t, pose, vel, ref, ref_vel, cmd)
         l_tf, l_robot, l_ref = sh.tf.size, sh.robot.size, sh.reference.size
         l_discs, l_points = k * sh.obstacle.size, 2 * k * sh.point.size
         head = sh.heads["obstacles"]
+        out = []
         for i in range(n):
             ts = w.timestamp_field(1, ns[i])
             robot_msg = _entity(ts, robot[i * l_robot : (i + 1) * l_robot]) + _entity(
@@ -457,15 +478,18 @@ class Recorder:
             rest = head + discs[i * l_discs : (i + 1) * l_discs]
             if k:
                 rest += line_head + points[i * l_points : (i + 1) * l_points] + line_tail
-            yield (
-                ns[i],
-                [
-                    ("/tf", ts + tf[i * l_tf : (i + 1) * l_tf]),
-                    ("/robot", robot_msg),  # one message for both: a tick's cost is per message
-                    ("/obstacles", _entity(ts, rest)),
-                    ("/tracking", tracking[i]),
-                ],
+            out.append(
+                (
+                    ns[i],
+                    [
+                        ("/tf", ts + tf[i * l_tf : (i + 1) * l_tf]),
+                        ("/robot", robot_msg),  # one message for both: a tick's cost is per message
+                        ("/obstacles", _entity(ts, rest)),
+                        ("/tracking", tracking[i]),
+                    ],
+                )
             )
+        return out
 
     def plan(
         self,
@@ -485,47 +509,107 @@ class Recorder:
         ``obstacles`` the ``(K, 5)`` snapshot it planned against; ``tree`` a
         ``kp.PlanTree`` in the planner's time base (``t = 0`` at the snapshot).
         """
-        start = time.perf_counter()
+        start = self._clock()
         t = self._check_time(t)
-        t_effect = t if t_effect is None else float(t_effect)
-        ns = self._ns(t)
-        cycle = {
-            "t_snapshot": t,
-            "t_effect": t_effect,
-            "compute_ms": float(compute_ms),
-            "status": str(getattr(status, "value", status)),
-            "action": str(getattr(action, "value", action)),  # enum members by their value
-        }
-        self._log("/plan_cycles", json.dumps(cycle).encode(), ns)
+        cycle = _Cycle(t, status, action, compute_ms, t, trajectory, obstacles, tree)
+        if t_effect is not None:
+            cycle = cycle._replace(t_effect=float(t_effect))
+        for ns, messages in self._encode_plans([cycle]):
+            for topic, data in messages:
+                self._log(topic, data, ns)
+        self._account(start)
+
+    def _encode_plans(self, cycles: list[_Cycle]) -> list[tuple[int, list[tuple[str, bytes]]]]:
+        """Per plan cycle: ``(log time [ns], [(topic, bytes), ...])``. The points of every
+        plan line, prediction and tree of all ``cycles`` are written at once."""
         sh = self._shapes
-        horizon = 2.0
-        if trajectory is not None:
-            horizon = max(float(trajectory.t_end) - t, 0.5)
-            ts = np.linspace(trajectory.t0, trajectory.t_end, max(2, int(trajectory.duration / 0.05) + 1))
-            xy = trajectory.state(ts)[:, :2]
-            self._log_scene("/plan", ns, [sh.heads["plan"] + sh.line(xy, _PLAN, thickness=0.06)])
-        if obstacles is not None:
-            obs = np.asarray(obstacles, dtype=np.float64).reshape(-1, 5)
-            k = len(obs)
-            ends = obs[:, :2] + horizon * obs[:, 2:4]
-            discs = sh.prediction_end.fill(k, x=ends[:, 0], y=ends[:, 1], sx=2.0 * obs[:, 4], sy=2.0 * obs[:, 4])
-            lines = sh.prediction_line.fill(k, ax=obs[:, 0], ay=obs[:, 1], bx=ends[:, 0], by=ends[:, 1])
-            self._log_scene("/predictions", ns, [sh.heads["predictions"] + discs + lines])
-        if tree is not None and len(tree.parents) > 1:
-            line = sh.line(_tree_segments(tree), _TREE, kind="LineList", thickness=0.015, z=0.01)
-            self._log_scene("/tree", ns, [sh.heads["tree"] + line])
-        self.busy_s += time.perf_counter() - start
+        plans, predictions, trees = [], [], []  # (cycle index, numbers) per part
+        for i, c in enumerate(cycles):
+            horizon = 2.0
+            if c.trajectory is not None:
+                tr = c.trajectory
+                horizon = max(float(tr.t_end) - c.t, 0.5)
+                ts = np.linspace(tr.t0, tr.t_end, max(2, int(tr.duration / _PLAN_DT) + 1))
+                plans.append((i, np.asarray(tr.state(ts), dtype=np.float64)[:, :2]))
+            if c.obstacles is not None:
+                obs = np.asarray(c.obstacles, dtype=np.float64).reshape(-1, 5)
+                predictions.append((i, np.column_stack([obs, obs[:, :2] + horizon * obs[:, 2:4]])))
+            if c.tree is not None and len(c.tree.parents) > 1:
+                trees.append((i, c.tree))
+        plan_points = _split_fill(sh.point, [xy for _, xy in plans], lambda a: {"x": a[:, 0], "y": a[:, 1]})
+        tree_xy = _tree_segments([tree for _, tree in trees])
+        tree_points = _split_fill(sh.point, tree_xy, lambda a: {"x": a[:, 0], "y": a[:, 1]})
+        ends = _split_fill(
+            sh.prediction_end,
+            [p for _, p in predictions],
+            lambda a: {"x": a[:, 5], "y": a[:, 6], "sx": 2.0 * a[:, 4], "sy": 2.0 * a[:, 4]},
+        )
+        segments = _split_fill(
+            sh.prediction_line,
+            [p for _, p in predictions],
+            lambda a: {"ax": a[:, 0], "ay": a[:, 1], "bx": a[:, 5], "by": a[:, 6]},
+        )
+        out: list[tuple[int, list[tuple[str, bytes]]]] = []
+        for c in cycles:
+            row = {
+                "t_snapshot": c.t,
+                "t_effect": float(c.t_effect),
+                "compute_ms": float(c.compute_ms),
+                "status": str(getattr(c.status, "value", c.status)),
+                "action": str(getattr(c.action, "value", c.action)),  # enum members by their value
+            }
+            out.append((self._ns(c.t), [("/plan_cycles", json.dumps(row).encode())]))
+        for (i, xy), blob in zip(plans, plan_points, strict=True):
+            line = w.line("LineStrip", 0.06, blob, len(xy), _PLAN, 0.02)
+            out[i][1].append(("/plan", _entity(w.timestamp_field(1, out[i][0]), sh.heads["plan"] + line)))
+        for (i, _), disc_blob, line_blob in zip(predictions, ends, segments, strict=True):
+            rest = sh.heads["predictions"] + disc_blob + line_blob
+            out[i][1].append(("/predictions", _entity(w.timestamp_field(1, out[i][0]), rest)))
+        for (i, _), xy, blob in zip(trees, tree_xy, tree_points, strict=True):
+            line = w.line("LineList", 0.015, blob, len(xy), _TREE, 0.01)
+            out[i][1].append(("/tree", _entity(w.timestamp_field(1, out[i][0]), sh.heads["tree"] + line)))
+        return out
 
 
-def _tree_segments(tree) -> np.ndarray:
-    """All tree edges as point pairs of a line list, each edge sampled along its cubic."""
-    child = np.flatnonzero(np.asarray(tree.parents) >= 0)
-    s = np.linspace(0.0, 1.0, _EDGE_SAMPLES)[None, :] * np.asarray(tree.edge_durations)[child, None]
-    c = np.asarray(tree.edge_coeffs)[child]  # (n, 2, 4): per-axis cubic in local time
-    pos = c[:, None, :, 0] + s[..., None] * (
-        c[:, None, :, 1] + s[..., None] * (c[:, None, :, 2] + s[..., None] * c[:, None, :, 3])
-    )  # (n, samples, 2)
-    return np.stack([pos[:, :-1], pos[:, 1:]], axis=2).reshape(-1, 2)
+class _Cycle(NamedTuple):
+    """One plan cycle as the recorder logs it (the fields of a ``PlanRecord`` it reads)."""
+
+    t: float
+    status: Any
+    action: Any
+    compute_ms: float
+    t_effect: float
+    trajectory: Any
+    obstacles: Any
+    tree: Any
+
+
+def _split_fill(layout: w.Layout, parts: list[np.ndarray], columns) -> list[bytes]:
+    """Fill ``layout`` for the rows of every array in ``parts`` at once (``columns`` maps
+    the stacked rows to slot values) and cut the blob back into one piece per part."""
+    if not parts:
+        return []
+    counts = [len(p) for p in parts]
+    blob = layout.fill(sum(counts), **columns(np.concatenate(parts))) if sum(counts) else b""
+    edges = np.concatenate([[0], np.cumsum(counts)]) * layout.size
+    return [blob[a:b] for a, b in zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True)]
+
+
+def _tree_segments(trees: list) -> list[np.ndarray]:
+    """Each tree's edges as the point pairs of a line list ``(2 (S - 1) m, 2)``, every edge
+    sampled at S points along its cubic; all trees' edges computed at once."""
+    if not trees:
+        return []
+    parents = [np.asarray(tree.parents) for tree in trees]
+    child = np.concatenate(parents) >= 0
+    counts = np.add.reduceat(child, np.concatenate([[0], np.cumsum([len(p) for p in parents[:-1]])]).astype(np.intp))
+    durations = np.concatenate([np.asarray(tree.edge_durations) for tree in trees])[child]
+    c = np.concatenate([np.asarray(tree.edge_coeffs) for tree in trees])[child]  # (n, 2, 4): per-axis cubics
+    s = np.linspace(0.0, 1.0, _EDGE_SAMPLES)[None, :, None] * durations[:, None, None]  # local time (n, S, 1)
+    pos = c[:, None, :, 0] + s * (c[:, None, :, 1] + s * (c[:, None, :, 2] + s * c[:, None, :, 3]))  # (n, S, 2)
+    pairs = np.stack([pos[:, :-1], pos[:, 1:]], axis=2).reshape(-1, 2)
+    per_edge = 2 * (_EDGE_SAMPLES - 1)
+    return np.split(pairs, np.cumsum(counts[:-1]) * per_edge)
 
 
 class TickStream:
@@ -644,7 +728,7 @@ def record_episode(
 
     field = field or Field.msl()
     robot_radius = float(getattr(result, "robot_radius", 0.25))
-    opening = time.perf_counter()
+    opening = Recorder._clock()
     rec = Recorder(
         mcap=path,
         live=live,
@@ -654,7 +738,7 @@ def record_episode(
         start_ns=start_ns,
         compression=compression,
     )
-    opening = time.perf_counter() - opening  # a file and channels (a server): counted too
+    rec._account(opening)  # a file and channels (a server): counted too
     try:
         _replay(rec, result, field, realtime)
         messages = rec.messages
@@ -662,7 +746,7 @@ def record_episode(
             input("episode streamed; press Enter to stop the Foxglove server ")
     finally:
         rec.close()
-    return RecordingSummary(None if path is None else Path(path), messages, opening + rec.busy_s)
+    return RecordingSummary(None if path is None else Path(path), messages, rec.busy_s, rec.busy_cpu_s)
 
 
 def _obstacle_rows(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -683,8 +767,14 @@ def _obstacle_rows(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return pos[rows], vel[rows], radii
 
 
+def _cycle(p) -> _Cycle:
+    t = float(p.t_snapshot)
+    t_effect = t if p.t_effect is None else float(p.t_effect)
+    return _Cycle(t, p.status, p.action, p.compute_ms, t_effect, p.trajectory, p.obstacles, p.tree)
+
+
 def _replay(rec: Recorder, result, field, realtime: bool) -> None:
-    start = time.perf_counter()
+    start = rec._clock()
     t = np.asarray(result.t, dtype=np.float64)
     pos, vel, radii = _obstacle_rows(result)
     n = len(t)
@@ -695,29 +785,23 @@ def _replay(rec: Recorder, result, field, realtime: bool) -> None:
     encoded = rec._encode_ticks(
         t, result.pose, result.velocity, result.ref_pose, result.ref_velocity, result.command, obstacles
     )
-    rec.busy_s += time.perf_counter() - start
+    rec._account(start)
     rec.field(field, goal=getattr(result, "goal", None), t=0.0)
-    plans: list[Any] = sorted(result.plans, key=lambda p: p.t_snapshot)
+    plans = sorted(result.plans, key=lambda p: p.t_snapshot)
+    start = rec._clock()
+    cycles = rec._encode_plans([_cycle(p) for p in plans])
+    rec._account(start)
     k_plan = 0
     wall0 = time.perf_counter()
     for ti, (ns, messages) in zip(t.tolist(), encoded, strict=True):
+        start = rec._clock()
         while k_plan < len(plans) and plans[k_plan].t_snapshot <= ti + 1e-9:
-            p = plans[k_plan]
-            rec.plan(
-                p.t_snapshot,
-                status=p.status,
-                action=p.action,
-                compute_ms=p.compute_ms,
-                t_effect=p.t_effect,
-                trajectory=p.trajectory,
-                obstacles=p.obstacles,
-                tree=p.tree,
-            )
+            for topic, data in cycles[k_plan][1]:
+                rec._log(topic, data, cycles[k_plan][0])
             k_plan += 1
-        start = time.perf_counter()
         for topic, data in messages:
             rec._log(topic, data, ns)
-        rec.busy_s += time.perf_counter() - start
+        rec._account(start)
         if realtime:
             delay = wall0 + ti - time.perf_counter()
             if delay > 0:
