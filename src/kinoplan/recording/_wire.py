@@ -244,16 +244,20 @@ class Layout:
             }
         )
 
+    def pack(self, **values: float) -> bytes:
+        """One record from scalars (a live tick: ``struct`` beats NumPy's per-call overhead)."""
+        buf = bytearray(self._bytes)
+        offsets = self._offsets
+        for name, value in values.items():
+            _F64_AT.pack_into(buf, offsets[name], value)
+        return bytes(buf)
+
     def fill(self, n: int, **values) -> bytes:
         """``n`` records, slot by slot from scalars or length-``n`` arrays, as one blob
         (a slot not given keeps the template's value, 0.0)."""
         n = int(n)
-        if n == 1:  # one record (a live tick): struct beats NumPy's per-call overhead
-            buf = bytearray(self._bytes)
-            offsets = self._offsets
-            for name, value in values.items():
-                _F64_AT.pack_into(buf, offsets[name], np.asarray(value, dtype=np.float64).reshape(-1)[0])
-            return bytes(buf)
+        if n == 1:
+            return self.pack(**{k: np.asarray(v, dtype=np.float64).reshape(-1)[0] for k, v in values.items()})
         raw = np.empty((n, self.size), dtype=np.uint8)
         raw[:] = self._template
         view = raw.reshape(-1).view(self._dtype)

@@ -175,10 +175,10 @@ def _tracking_rows(t, pose, vel, ref, ref_vel, cmd) -> list[bytes]:
             t,
             err[:, 0],
             err[:, 1],
-            np.hypot(err[:, 0], err[:, 1]),
+            np.sqrt(err[:, 0] ** 2 + err[:, 1] ** 2),  # as _tick_row computes them, to the last bit
             heading,
-            np.hypot(vel[:, 0], vel[:, 1]),
-            np.hypot(ref_vel[:, 0], ref_vel[:, 1]),
+            np.sqrt(vel[:, 0] ** 2 + vel[:, 1] ** 2),
+            np.sqrt(ref_vel[:, 0] ** 2 + ref_vel[:, 1] ** 2),
             cmd[:, :3],
         ]
     )
@@ -188,6 +188,43 @@ def _tracking_rows(t, pose, vel, ref, ref_vel, cmd) -> list[bytes]:
         json.dumps({k: (v if math.isfinite(v) else None) for k, v in zip(_TRACKING_FIELDS, r, strict=True)}).encode()
         for r in rows.tolist()
     ]
+
+
+def _logger(channel):
+    def log(data: bytes, ns: int, _sink=None) -> None:
+        channel.log(data, log_time=ns)
+
+    return log
+
+
+def _tick_row(t: float, pose, vel, ref, ref_vel, cmd) -> bytes:
+    """One ``/tracking`` row from scalars, the same numbers as :func:`_tracking_rows`."""
+    ex, ey, eh = ref[0] - pose[0], ref[1] - pose[1], ref[2] - pose[2]
+    two_pi = 2.0 * math.pi
+    row = (
+        t,
+        ex,
+        ey,
+        math.sqrt(ex**2 + ey**2),
+        eh - two_pi * round(eh / two_pi),
+        math.sqrt(vel[0] ** 2 + vel[1] ** 2),
+        math.sqrt(ref_vel[0] ** 2 + ref_vel[1] ** 2),
+        cmd[0],
+        cmd[1],
+        cmd[2],
+    )
+    if all(map(math.isfinite, row)):
+        return (_TRACKING_JSON % row).encode()
+    return json.dumps(
+        {k: (v if math.isfinite(v) else None) for k, v in zip(_TRACKING_FIELDS, row, strict=True)}
+    ).encode()
+
+
+def _floats(name: str, value, width: int) -> list[float]:
+    a = np.asarray(value, dtype=np.float64).reshape(-1)
+    if a.size < width:
+        raise InvalidInputError(f"{name}: expected an array of shape (1, {width}), got shape {np.shape(value)}")
+    return a[:width].tolist()
 
 
 def _array(name: str, value, n: int, width: int) -> np.ndarray:
@@ -320,6 +357,11 @@ class Recorder:
             )
             for topic, schema in CHANNELS.items()
         }
+        # The SDK's channel objects wrap a native channel (``base``) whose log takes bytes as
+        # they are; calling it directly skips a Python-level encoding check per message.
+        self._log_fns = {
+            topic: getattr(getattr(ch, "base", None), "log", None) or _logger(ch) for topic, ch in self._ch.items()
+        }
 
     # ------------------------------------------------------------------ sinks
     @property
@@ -357,7 +399,7 @@ class Recorder:
         return self.start_ns + round(float(t) * 1e9)
 
     def _log(self, topic: str, data: bytes, ns: int) -> None:
-        self._ch[topic].log(data, log_time=ns)
+        self._log_fns[topic](data, ns, None)
         self.messages += 1
 
     def _log_scene(self, topic: str, ns: int, rests: list[bytes]) -> None:
@@ -427,10 +469,48 @@ class Recorder:
         """N control ticks at once, encoded in bulk: ``t`` ``(N,)`` increasing, ``pose`` etc.
         ``(N, 3)``, ``obstacles`` ``(N, K, 5)`` (the same K obstacles at every tick)."""
         start = self._clock()
-        for ns, messages in self._encode_ticks(t, pose, velocity, ref_pose, ref_velocity, command, obstacles):
+        if np.size(t) == 1 and np.ndim(obstacles) in (2, 3):
+            encoded = [self._encode_tick(t, pose, velocity, ref_pose, ref_velocity, command, obstacles)]
+        else:
+            encoded = self._encode_ticks(t, pose, velocity, ref_pose, ref_velocity, command, obstacles)
+        for ns, messages in encoded:
             for topic, data in messages:
                 self._log(topic, data, ns)
         self._account(start)
+
+    def _encode_tick(self, t, pose, velocity, ref_pose, ref_velocity, command, obstacles):
+        """One tick with scalars where :meth:`_encode_ticks` uses arrays (the same bytes;
+        a live tick costs a third as much)."""
+        t = float(np.asarray(t, dtype=np.float64).reshape(-1)[0])
+        if not math.isfinite(t):
+            raise InvalidInputError(f"t: expected finite times [s], got {[t]}")
+        x, y, theta = p = _floats("pose", pose, 3)
+        vel, ref = _floats("velocity", velocity, 2), _floats("ref_pose", ref_pose, 3)
+        ref_vel, cmd = _floats("ref_velocity", ref_velocity, 2), _floats("command", command, 3)
+        obs = np.asarray(obstacles, dtype=np.float64)
+        obs = obs.reshape(-1, 5) if obs.size % 5 == 0 else obs
+        if obs.ndim != 2 or obs.shape[1] != 5:
+            raise InvalidInputError(f"obstacles: expected an array of shape (1, K, 5), got shape {np.shape(obstacles)}")
+        sh = self._shapes
+        ns = self.start_ns + round(t * 1e9)
+        ts = w.timestamp_field(1, ns)
+        half = 0.5 * theta
+        c, r = np.cos(theta), self.robot_radius
+        robot = sh.robot.pack(x=x, y=y, ax=x, ay=y, bx=x + r * c, by=y + r * np.sin(theta))
+        rest = sh.heads["obstacles"]
+        k = len(obs)
+        if k:
+            rest += sh.obstacle.fill(k, x=obs[:, 0], y=obs[:, 1], sx=2.0 * obs[:, 4], sy=2.0 * obs[:, 4])
+            seg = np.stack([obs[:, :2], obs[:, :2] + obs[:, 2:4]], axis=1).reshape(-1, 2)
+            rest += w.line_prefix("LineList", 0.04, 2 * k, sh.point.size, _OBSTACLE, _HEIGHT + 0.01)
+            rest += sh.point.fill(2 * k, x=seg[:, 0], y=seg[:, 1]) + w.line_suffix(_OBSTACLE)
+        messages = [
+            ("/tf", ts + sh.tf.pack(x=x, y=y, qz=np.sin(half), qw=np.cos(half))),
+            ("/robot", _entity(ts, robot) + _entity(ts, sh.reference.pack(x=ref[0], y=ref[1]))),
+            ("/obstacles", _entity(ts, rest)),
+            ("/tracking", _tick_row(t, p, vel, ref, ref_vel, cmd)),
+        ]
+        return ns, messages
 
     def _encode_ticks(
         self, t, pose, velocity, ref_pose, ref_velocity, command, obstacles
