@@ -105,6 +105,7 @@ def test_ticks_reach_a_websocket_client_during_the_episode():
                 during.append((client.arrived.wait(15), client.tracking_times(), tick.t))
 
         result = episode(seed=3, sections={"online": OnlineConfig(max_time=2.0)}, on_tick=on_tick)
+        stream.flush()  # the ticks of the last 0.1 s
         assert during, "the episode ended before t = 1 s"
         arrived, times, t_check = during[0]
         assert arrived, f"no tick had reached the client by t = {t_check:.2f} s ({client.error!r})"

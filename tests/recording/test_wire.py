@@ -348,3 +348,32 @@ def test_ticks_refuse_bad_shapes(rec):
         rec.ticks([0.0, 1.0], pose=np.zeros((3, 3)), velocity=z, ref_pose=z, ref_velocity=z, command=z)
     with pytest.raises(InvalidInputError, match=r"obstacles: expected an array of shape \(2, K, 5\)"):
         rec.ticks([0.0, 1.0], pose=z, velocity=z, ref_pose=z, ref_velocity=z, command=z, obstacles=np.zeros((2, 4)))
+
+
+def test_tick_stream_batches_log_the_same_messages_as_single_ticks(tmp_path):
+    """``TickStream(period=0.1)`` holds ticks and encodes them in bulk; what it logs, and in
+    which order (each plan cycle before the tick that brought it), is what logging every
+    tick at once gives."""
+    from kinoplan.experiments.episode import episode
+    from kinoplan.online import OnlineConfig
+    from kinoplan.recording import TickStream
+
+    ticks: list = []
+    episode(
+        seed=2, n_obstacles=3, keep_tree=True, sections={"online": OnlineConfig(max_time=1.0)}, on_tick=ticks.append
+    )
+    assert sum(len(t.plans) for t in ticks) > 1
+    logs = []
+    for period in (0.0, 0.1):
+        with Recorder(mcap=tmp_path / f"{period}.mcap", start_ns=0) as r:
+            logs.append(_captured(r))
+            stream = TickStream(r, period=period)
+            for tick in ticks:
+                stream(tick)
+            logged = sum(topic == "/tracking" for topic, _, _ in logs[-1])
+            assert logged == len(ticks) if period == 0.0 else 0 < logged < len(ticks)  # the last ones are held
+            stream.flush()
+    assert logs[0] == logs[1]
+    topics = [topic for topic, _, _ in logs[1]]
+    assert topics.count("/tracking") == len(ticks) and topics.count("/plan_cycles") == sum(len(t.plans) for t in ticks)
+    assert topics[:2] == ["/field", "/plan_cycles"]  # the first plan cycle comes with the first tick

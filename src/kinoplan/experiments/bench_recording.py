@@ -7,8 +7,9 @@ them), per seed, measured two ways:
   :func:`~kinoplan.recording.record_episode`'s own time (all ticks encoded at once, the
   plan cycles between them, the file finished);
 * **tick by tick** (``--live --record``): the episode with a
-  :class:`~kinoplan.recording.TickStream` on ``on_tick``, to a file and a live server on
-  loopback (no client), and the recorder's time inside that episode.
+  :class:`~kinoplan.recording.TickStream` on ``on_tick`` (ticks logged every 0.1 s of
+  episode time, its default), to a file and a live server on loopback (no client), and the
+  recorder's time inside that episode.
 
 On the simulated clock an episode runs as fast as it computes, so the recorder's share
 is largest there; on the wall clock an episode takes its own duration, and the tick-by-tick
@@ -44,7 +45,7 @@ def _one(seed: int, clock: str, mode: str, path: Path) -> dict:
         result = episode(seed=seed, clock=clock, keep_tree=True, on_tick=stream)
     finally:
         if stream is not None:
-            stream.recorder.close()
+            stream.close()
     wall, cpu = time.perf_counter() - start, time.process_time() - start_cpu
     if stream is None:
         summary = record_episode(result, path)

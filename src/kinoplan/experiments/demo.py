@@ -78,7 +78,7 @@ def run(
         )
     except BaseException:
         if live is not None:
-            live.recorder.close()
+            live.close()
         raise
     finally:
         bar.close()

@@ -156,6 +156,7 @@ def record_outputs(result: EpisodeResult, recording: dict, episode_wall_s: float
     else:
         rec = live.recorder
         try:
+            live.flush()  # the last ticks, before the viewer is left with the final frame
             if sys.stdin is not None and sys.stdin.isatty():
                 input("episode streamed; press Enter to stop the Foxglove server ")
         finally:
@@ -251,7 +252,7 @@ def run_cli(args, resolved: settings.Settings | None = None) -> dict:
         )
     except BaseException:
         if live is not None:
-            live.recorder.close()
+            live.close()
         raise
     finally:
         bar.close()

@@ -175,10 +175,10 @@ def _tracking_rows(t, pose, vel, ref, ref_vel, cmd) -> list[bytes]:
             t,
             err[:, 0],
             err[:, 1],
-            np.sqrt(err[:, 0] ** 2 + err[:, 1] ** 2),  # as _tick_row computes them, to the last bit
+            np.sqrt(err[:, 0] * err[:, 0] + err[:, 1] * err[:, 1]),  # as _tick_row computes them, bit for bit
             heading,
-            np.sqrt(vel[:, 0] ** 2 + vel[:, 1] ** 2),
-            np.sqrt(ref_vel[:, 0] ** 2 + ref_vel[:, 1] ** 2),
+            np.sqrt(vel[:, 0] * vel[:, 0] + vel[:, 1] * vel[:, 1]),
+            np.sqrt(ref_vel[:, 0] * ref_vel[:, 0] + ref_vel[:, 1] * ref_vel[:, 1]),
             cmd[:, :3],
         ]
     )
@@ -205,10 +205,10 @@ def _tick_row(t: float, pose, vel, ref, ref_vel, cmd) -> bytes:
         t,
         ex,
         ey,
-        math.sqrt(ex**2 + ey**2),
+        math.sqrt(ex * ex + ey * ey),
         eh - two_pi * round(eh / two_pi),
-        math.sqrt(vel[0] ** 2 + vel[1] ** 2),
-        math.sqrt(ref_vel[0] ** 2 + ref_vel[1] ** 2),
+        math.sqrt(vel[0] * vel[0] + vel[1] * vel[1]),
+        math.sqrt(ref_vel[0] * ref_vel[0] + ref_vel[1] * ref_vel[1]),
         cmd[0],
         cmd[1],
         cmd[2],
@@ -478,6 +478,46 @@ class Recorder:
                 self._log(topic, data, ns)
         self._account(start)
 
+    def _log_ticks(self, ticks: list) -> None:
+        """Log :class:`~kinoplan.online.loop.TickRecord` s in order, each after the plan
+        cycles it brought; ticks with the same number of obstacles are encoded together."""
+        start = self._clock()
+        cycles = self._encode_plans([_cycle(p) for tick in ticks for p in tick.plans])
+        encoded: list = []
+        i = 0
+        while i < len(ticks):
+            j, k = i + 1, len(np.asarray(ticks[i].obstacles).reshape(-1))
+            while j < len(ticks) and len(np.asarray(ticks[j].obstacles).reshape(-1)) == k:
+                j += 1
+            group = ticks[i:j]
+            if len(group) == 1:
+                g = group[0]
+                encoded.append(
+                    self._encode_tick(g.t, g.pose, g.velocity, g.ref_pose, g.ref_velocity, g.command, g.obstacles)
+                )
+            else:
+                encoded.extend(
+                    self._encode_ticks(
+                        [g.t for g in group],
+                        [g.pose for g in group],
+                        [g.velocity for g in group],
+                        [g.ref_pose for g in group],
+                        [g.ref_velocity for g in group],
+                        [g.command for g in group],
+                        np.array([np.asarray(g.obstacles, dtype=np.float64).reshape(-1, 5) for g in group]),
+                    )
+                )
+            i = j
+        c = 0
+        for tick, (ns, messages) in zip(ticks, encoded, strict=True):
+            for _ in tick.plans:
+                for topic, data in cycles[c][1]:
+                    self._log(topic, data, cycles[c][0])
+                c += 1
+            for topic, data in messages:
+                self._log(topic, data, ns)
+        self._account(start)
+
     def _encode_tick(self, t, pose, velocity, ref_pose, ref_velocity, command, obstacles):
         """One tick with scalars where :meth:`_encode_ticks` uses arrays (the same bytes;
         a live tick costs a third as much)."""
@@ -695,9 +735,9 @@ def _tree_segments(trees: list) -> list[np.ndarray]:
 class TickStream:
     """Every control tick to a :class:`Recorder` as it happens: ``run_episode(on_tick=...)``.
 
-    At each :class:`~kinoplan.online.loop.TickRecord` it logs the plan cycles finished
-    since the previous tick, then the tick itself, so a live viewer (``Recorder(live=True)``)
-    watches the episode while it runs, not after.
+    Each :class:`~kinoplan.online.loop.TickRecord` brings the plan cycles finished since
+    the previous tick and the tick itself; they are logged while the episode runs, so a live
+    viewer (``Recorder(live=True)``) watches the episode as it happens, not after.
 
     Parameters
     ----------
@@ -709,56 +749,62 @@ class TickStream:
         Hold each tick until its time has come on the wall clock (counted from the first
         tick): an episode on the simulated clock then plays at its own speed for viewers.
 
+    period : float, default 0.1
+        Ticks are held and logged together once they span ``period`` [s] of episode time
+        (6 ticks at 60 Hz), encoded in bulk like :func:`record_episode`: a viewer sees the
+        episode 0.1 s late at most, for a third of the cost of logging tick by tick
+        (``kinoplan bench recording``). 0 logs every tick at once. :meth:`flush` (or
+        :meth:`close`) logs what is held, at the end of an episode.
+
     Attributes
     ----------
     ticks : int
+        Ticks received.
     slept_s : float
         Wall time [s] spent waiting for ``realtime``.
     """
 
-    def __init__(self, recorder: Recorder, *, field=None, goal=None, realtime: bool = False):
+    def __init__(self, recorder: Recorder, *, field=None, goal=None, realtime: bool = False, period: float = 0.1):
+        period = float(period)
+        if not (math.isfinite(period) and period >= 0.0):
+            raise InvalidInputError(f"period: expected a finite time >= 0 [s], got {period!r}")
         self.recorder = recorder
         self.field = field
         self.goal = None if goal is None else np.asarray(goal, dtype=np.float64)
         self.realtime = bool(realtime)
+        self.period = period
         self.ticks = 0
         self.slept_s = 0.0
+        self._pending: list = []
         self._wall0: float | None = None
         self._t0 = 0.0
 
     def __call__(self, tick) -> None:
-        rec = self.recorder
         if self._wall0 is None:
             from ..world.field import Field
 
             self._wall0, self._t0 = time.perf_counter(), float(tick.t)
-            rec.field(self.field or Field.msl(), goal=self.goal, t=tick.t)
-        for p in tick.plans:
-            rec.plan(
-                p.t_snapshot,
-                status=p.status,
-                action=p.action,
-                compute_ms=p.compute_ms,
-                t_effect=p.t_effect,
-                trajectory=p.trajectory,
-                obstacles=p.obstacles,
-                tree=p.tree,
-            )
-        rec.tick(
-            tick.t,
-            pose=tick.pose,
-            velocity=tick.velocity,
-            ref_pose=tick.ref_pose,
-            ref_velocity=tick.ref_velocity,
-            command=tick.command,
-            obstacles=tick.obstacles,
-        )
+            self.recorder.field(self.field or Field.msl(), goal=self.goal, t=tick.t)
+        self._pending.append(tick)
         self.ticks += 1
+        if float(tick.t) - float(self._pending[0].t) >= self.period - 1e-9:
+            self.flush()
         if self.realtime:
             delay = self._wall0 + (float(tick.t) - self._t0) - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)
                 self.slept_s += delay
+
+    def flush(self) -> None:
+        """Log the ticks held so far (and the plan cycles they brought) now."""
+        pending, self._pending = self._pending, []
+        if pending:
+            self.recorder._log_ticks(pending)
+
+    def close(self) -> None:
+        """:meth:`flush`, then close the recorder."""
+        self.flush()
+        self.recorder.close()
 
 
 def record_episode(
