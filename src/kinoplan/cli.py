@@ -176,9 +176,10 @@ def _parser() -> argparse.ArgumentParser:
             "sweep",
             "physics",
             "recording",
+            "ros",
         ],
-        help="orca-world, soak, soak-drive, sweep, physics and recording are not part of 'all' (they take "
-        "minutes to an hour; physics needs the mujoco and gym extras, recording the foxglove extra)",
+        help="orca-world, soak, soak-drive, sweep, physics, recording and ros are not part of 'all' (they take "
+        "minutes to an hour; physics needs the mujoco and gym extras, recording the foxglove extra, ros ROS 1)",
     )
     b.add_argument("--out", type=Path, default=Path("out/bench"))
     b.add_argument("--quick", action="store_true")
