@@ -248,29 +248,29 @@ def test_plan_and_field_messages_match_the_sdk_encoding(rec):
         edge_durations = np.array([0.0, 1.0, 2.0])
         edge_coeffs = np.arange(24, dtype=float).reshape(3, 2, 4) * 0.1
 
-    class Line:  # a trajectory's face as the recorder reads it: x = t, y = 2 t
-        t0, t_end, duration = 0.5, 1.5, 1.0
+    from kinoplan.trajectory import Trajectory
 
-        def state(self, ts):
-            return np.column_stack([ts, 2 * ts, np.ones_like(ts), 2 * np.ones_like(ts)])
-
-    rec.plan(0.5, status="solved", compute_ms=3.0, trajectory=Line(), obstacles=obs, tree=Tree())
+    # Two pieces: 0.25 s (three samples from its start, every 1/12 s) and 0.75 s (eight, every
+    # 0.09375 s), then the end.
+    coeffs = np.array([[[0.0, 1.0, 0.5, -0.2], [1.0, 0.0, 2.0, 0.0]], [[0.3, 1.2, 0.0, 0.1], [1.1, 0.5, -1.0, 0.3]]])
+    plan = Trajectory([0.5, 0.75, 1.5], coeffs)
+    rec.plan(0.5, status="solved", compute_ms=3.0, trajectory=plan, obstacles=obs, tree=Tree())
     rec.field(Field.msl(), goal=[8.0, 5.0, math.pi / 2], t=0.0)
     got = {topic: data for topic, data, _ in log}
     assert set(got) == {"/plan_cycles", "/plan", "/predictions", "/tree", "/field"}
     ns = START + 500_000_000
-    ts = np.linspace(0.5, 1.5, 11)  # every 0.1 s
-    plan = fm.SceneUpdate(
+    ts = np.concatenate([0.5 + np.arange(3) / 12, 0.75 + 0.09375 * np.arange(8), [1.5]])
+    reference = fm.SceneUpdate(
         entities=[
             fm.SceneEntity(
                 timestamp=_ts(ns),
                 frame_id="field",
                 id="plan",
-                lines=[_line(np.column_stack([ts, 2 * ts]), _PLAN, "LineStrip", 0.06, 0.02)],
+                lines=[_line(plan.state(ts)[:, :2], _PLAN, "LineStrip", 0.06, 0.02)],
             )
         ]
     )
-    assert_same(decode("foxglove.SceneUpdate", got["/plan"]), decode("foxglove.SceneUpdate", plan.encode()))
+    assert_same(decode("foxglove.SceneUpdate", got["/plan"]), decode("foxglove.SceneUpdate", reference.encode()))
     ends = obs[:, :2] + 1.0 * obs[:, 2:4]  # the prediction horizon: to the plan's end (1 s)
     predictions = fm.SceneUpdate(
         entities=[

@@ -10,8 +10,9 @@ tree. Only the timestamp (a varint) and the length prefixes of variable-length p
 written per message, in a few bytes of Python.
 
 The bytes are standard protobuf (the proto3 encoding of ``foxglove.*`` messages, see
-https://protobuf.dev/programming-guides/encoding/): doubles that equal their default are
-written explicitly rather than omitted, which every parser reads as the same message.
+https://protobuf.dev/programming-guides/encoding/). Constant zeros are left out as proto3
+does; a slot is written even when it holds 0.0, which every parser reads as the same
+message.
 Field numbers follow the schemas that ``foxglove-sdk`` ships (``foxglove.messages.X
 .get_schema()``); ``tests/recording/test_wire.py`` decodes these bytes and the SDK's own
 encoding of the same content and compares them field by field.
@@ -20,6 +21,7 @@ encoding of the same content and compares them field by field.
 from __future__ import annotations
 
 import functools
+import math
 import struct
 
 import numpy as np
@@ -76,11 +78,15 @@ Piece = tuple[bytes, dict[str, int]]
 
 
 def double(field: int, value: float | str) -> Piece:
-    """A ``double`` field: a constant, or a slot named ``value`` filled later."""
+    """A ``double`` field: a constant, or a slot named ``value`` filled later. A constant
+    0.0 is left out, as proto3 writes it (a slot is always written, whatever it holds)."""
     k = _key(field, _F64)
     if isinstance(value, str):
         return k + bytes(8), {value: len(k)}
-    return k + struct.pack("<d", float(value)), {}
+    value = float(value)
+    if value == 0.0 and math.copysign(1.0, value) > 0:
+        return b"", {}
+    return k + struct.pack("<d", value), {}
 
 
 def string(field: int, text: str) -> Piece:

@@ -95,7 +95,7 @@ _HEADING = (0.0, 0.0, 0.0, 1.0)
 
 #: Height [m] of the discs drawn for robots (MSL robots are at most 0.8 m tall).
 _HEIGHT = 0.4
-#: Sampling step [s] of the plan drawn on ``/plan`` (a polyline through the cubics).
+#: Largest sampling step [s] of the plan drawn on ``/plan`` (a polyline through the cubics).
 _PLAN_DT = 0.1
 #: Samples per tree edge (each edge is a cubic): 3 points show its bend at field scale.
 _EDGE_SAMPLES = 3
@@ -647,16 +647,15 @@ class Recorder:
         for i, c in enumerate(cycles):
             horizon = 2.0
             if c.trajectory is not None:
-                tr = c.trajectory
-                horizon = max(float(tr.t_end) - c.t, 0.5)
-                ts = np.linspace(tr.t0, tr.t_end, max(2, int(tr.duration / _PLAN_DT) + 1))
-                plans.append((i, np.asarray(tr.state(ts), dtype=np.float64)[:, :2]))
+                horizon = max(float(c.trajectory.t_end) - c.t, 0.5)
+                plans.append((i, c.trajectory))
             if c.obstacles is not None:
                 obs = np.asarray(c.obstacles, dtype=np.float64).reshape(-1, 5)
                 predictions.append((i, np.column_stack([obs, obs[:, :2] + horizon * obs[:, 2:4]])))
             if c.tree is not None and len(c.tree.parents) > 1:
                 trees.append((i, c.tree))
-        plan_points = _split_fill(sh.point, [xy for _, xy in plans], lambda a: {"x": a[:, 0], "y": a[:, 1]})
+        plan_xy = _trajectory_points([tr for _, tr in plans])
+        plan_points = _split_fill(sh.point, plan_xy, lambda a: {"x": a[:, 0], "y": a[:, 1]})
         tree_xy = _tree_segments([tree for _, tree in trees])
         tree_points = _split_fill(sh.point, tree_xy, lambda a: {"x": a[:, 0], "y": a[:, 1]})
         ends = _split_fill(
@@ -679,15 +678,16 @@ class Recorder:
                 "action": str(getattr(c.action, "value", c.action)),  # enum members by their value
             }
             out.append((self._ns(c.t), [("/plan_cycles", json.dumps(row).encode())]))
-        for (i, xy), blob in zip(plans, plan_points, strict=True):
+        stamps = [w.timestamp_field(1, ns) for ns, _ in out]  # a cycle's scenes share its time
+        for (i, _), xy, blob in zip(plans, plan_xy, plan_points, strict=True):
             line = w.line("LineStrip", 0.06, blob, len(xy), _PLAN, 0.02)
-            out[i][1].append(("/plan", _entity(w.timestamp_field(1, out[i][0]), sh.heads["plan"] + line)))
+            out[i][1].append(("/plan", _entity(stamps[i], sh.heads["plan"] + line)))
         for (i, _), disc_blob, line_blob in zip(predictions, ends, segments, strict=True):
             rest = sh.heads["predictions"] + disc_blob + line_blob
-            out[i][1].append(("/predictions", _entity(w.timestamp_field(1, out[i][0]), rest)))
+            out[i][1].append(("/predictions", _entity(stamps[i], rest)))
         for (i, _), xy, blob in zip(trees, tree_xy, tree_points, strict=True):
             line = w.line("LineList", 0.015, blob, len(xy), _TREE, 0.01)
-            out[i][1].append(("/tree", _entity(w.timestamp_field(1, out[i][0]), sh.heads["tree"] + line)))
+            out[i][1].append(("/tree", _entity(stamps[i], sh.heads["tree"] + line)))
         return out
 
 
@@ -713,6 +713,40 @@ def _split_fill(layout: w.Layout, parts: list[np.ndarray], columns) -> list[byte
     blob = layout.fill(sum(counts), **columns(np.concatenate(parts))) if sum(counts) else b""
     edges = np.concatenate([[0], np.cumsum(counts)]) * layout.size
     return [blob[a:b] for a, b in zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True)]
+
+
+def _trajectory_points(trajectories: list) -> list[np.ndarray]:
+    """Each trajectory as a polyline ``(M, 2)``: every cubic piece sampled from its start at
+    even steps of at most ``_PLAN_DT``, then the trajectory's end; all at once. An object
+    without ``knots`` and ``coeffs`` is sampled through its ``state``."""
+    out: list = [None] * len(trajectories)
+    knots, coeffs, which = [], [], []
+    for j, tr in enumerate(trajectories):
+        if hasattr(tr, "knots") and hasattr(tr, "coeffs"):
+            knots.append(np.asarray(tr.knots, dtype=np.float64))
+            coeffs.append(np.asarray(tr.coeffs, dtype=np.float64))
+            which.append(j)
+        else:
+            ts = np.linspace(tr.t0, tr.t_end, max(2, int(tr.duration / _PLAN_DT) + 1))
+            out[j] = np.asarray(tr.state(ts), dtype=np.float64)[:, :2]
+    if which:
+        d = np.concatenate([np.diff(k) for k in knots])  # piece durations, all trajectories
+        c = np.concatenate(coeffs)  # (P, 2, 4)
+        counts = np.maximum(1, np.ceil(d / _PLAN_DT - 1e-9)).astype(np.intp)
+        piece = np.repeat(np.arange(d.size), counts)
+        step = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+        per_traj = np.array([k.size - 1 for k in knots])
+        last = np.cumsum(per_traj) - 1  # each trajectory's last piece: its end point
+        rows = np.concatenate([piece, last])
+        s = np.concatenate([step * (d / counts)[piece], d[last]])[:, None]
+        cr = c[rows]
+        pos = cr[:, :, 0] + s * (cr[:, :, 1] + s * (cr[:, :, 2] + s * cr[:, :, 3]))  # (N, 2)
+        owner = np.concatenate([np.repeat(np.repeat(np.arange(len(which)), per_traj), counts), np.arange(len(which))])
+        order = np.argsort(owner, kind="stable")  # per trajectory: its samples, then its end
+        sizes = np.bincount(owner, minlength=len(which))
+        for j, xy in zip(which, np.split(pos[order], np.cumsum(sizes)[:-1]), strict=True):
+            out[j] = xy
+    return out
 
 
 def _tree_segments(trees: list) -> list[np.ndarray]:
