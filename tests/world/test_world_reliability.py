@@ -127,3 +127,10 @@ def test_fuzz_junk_is_refused_by_name(value):
     ]:
         with pytest.raises(kp.InvalidInputError, match=rf"^{name}\b"):
             call()
+
+
+def test_a_prediction_beyond_float64_is_refused_not_nan():
+    world = _world([kp.MovingCircle((0.0, 0.0), (1.0, 0.0), 0.25, radius_growth=10.0)])
+    with pytest.raises(kp.InvalidInputError, match="t: expected times"):
+        world.surface_distances([0.0, 0.0], 1e308)
+    assert world.surface_distances([0.0, 0.0], 1.0)[0] == pytest.approx(1.0 - 10.25 - 0.25)

@@ -205,9 +205,17 @@ class World:
         p, t = self._points(state_or_position, t)
         if not self.obstacles:
             return np.zeros((*np.broadcast_shapes(p.shape[:-1], t.shape), 0))
-        centres = self.obstacle_positions(t)
-        gap = np.linalg.norm(p[..., None, :] - centres, axis=-1)
-        return gap - self.obstacle_radii(t) - self.robot_radius
+        with np.errstate(over="ignore", invalid="ignore"):  # refused just below
+            centres = self.obstacle_positions(t)
+            gap = np.linalg.norm(p[..., None, :] - centres, axis=-1)
+            out = gap - self.obstacle_radii(t) - self.robot_radius
+        if np.any(np.isnan(out)):
+            # A disc grown without limit and driven out of float64 at these times: its
+            # centre and radius are both infinite, so no distance exists.
+            raise InvalidInputError(
+                f"t: expected times at which every obstacle's predicted centre and radius are finite, got {describe(t)}"
+            )
+        return out
 
     def in_collision(self, state_or_position, t=0.0) -> np.ndarray | bool:
         """Whether the robot at ``state_or_position`` (..., 2 or 4) at times ``t`` is in contact.
