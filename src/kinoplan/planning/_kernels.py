@@ -116,9 +116,10 @@ NEED_SPACE = 3
 
 #: Trees of more than this many nodes answer neighbour queries through the
 #: :class:`Index` (:func:`nearest_indexed`); smaller ones by the linear bound pass
-#: (:func:`lower_bounds`, :func:`nearest`), which is as fast or faster there (measured:
-#: equal near 10 000 nodes, the index 1.8x faster at 30 000). Both are exact, so the switch
-#: changes no plan. The driver passes it in ``fp[FP_INDEX_FROM]``.
+#: (:func:`lower_bounds`, :func:`nearest`), which is as fast or faster there (measured on
+#: the planner benchmark: per query about equal at 10 000 nodes; a 30 000-node plan 6 %
+#: faster with the index, 9.1 s against 9.7 s of CPU on a loaded machine). Both are exact,
+#: so the switch changes no plan. The driver passes it in ``fp[FP_INDEX_FROM]``.
 INDEX_MIN_NODES = 8192
 
 #: States per block of the :class:`Index` [-]: small blocks have tight boxes, large ones
