@@ -17,6 +17,7 @@ LAYER_OF = {
     "__init__": "package",
     "__main__": "front",
     "errors": "core",
+    "status": "core",
     "trajectory": "core",
     "limits": "core",
     "_validation": "core",

@@ -1,13 +1,16 @@
-"""Termination by iterations (exact), by time, by cancel, and their combination with ``|``."""
+"""Termination by iterations and nodes (exact), by time, by cancel, at the first solution,
+and their combinations with ``|`` and ``&``."""
 
 import threading
-import time
 
 import numpy as np
+import pytest
 
 import kinoplan as kp
 from conftest import R, check_solution, check_tree
 from kinoplan.experiments.bench_planner import scenario
+from kinoplan.planning.termination import Progress
+from kinoplan.status import StopReason
 
 BIG = kp.PlannerConfig(tree_size=20_000, try_direct=False, max_iterations=10**9)
 
@@ -85,12 +88,69 @@ def test_combined_with_or(warm_planner):
     world, start, goal = _world()
     never = threading.Event()
     term = kp.Termination.time(60.0) | kp.Termination.iterations(50) | kp.Termination.cancel(never)
-    assert term.max_iterations == 50
-    t0 = time.perf_counter()
+    assert term.next_poll(Progress(iterations=7)) == 50
     result = kp.plan(world, start, goal, BIG, rng=4, termination=term)
-    assert time.perf_counter() - t0 < 60.0
-    assert result.stats.stopped_by == "iterations" and result.stats.iterations == 50
-    assert kp.Termination.never().reason(elapsed_s=1e9, iterations=10**9) is None
+    assert result.stats.stopped_by is StopReason.ITERATIONS and result.stats.iterations == 50
+    assert kp.Termination.never().reason(Progress(elapsed_s=1e9, iterations=10**9, solved=True)) is None
     # The tree size still ends the run when it comes first.
     small = kp.plan(world, start, goal, kp.PlannerConfig(tree_size=20, try_direct=False), rng=4, termination=term)
     assert small.stats.stopped_by == "tree_size" and small.tree_size == 20
+
+
+def test_nodes_are_exact(warm_planner):
+    world, start, goal = _world()
+    cfg = kp.PlannerConfig(tree_size=500, try_direct=False, chunk_iterations=16)
+    result = kp.plan(world, start, goal, cfg, rng=5, termination=kp.Termination.nodes(37))
+    assert result.stats.stopped_by == "nodes" and result.tree_size == 37
+    check_tree(world, result.tree, R, 0.0)
+
+
+def test_first_solution_stops_early(warm_planner):
+    world, start, goal = _world()
+    cfg = kp.PlannerConfig(tree_size=3000, try_direct=False, chunk_iterations=8)
+    full = kp.plan(world, start, goal, cfg, rng=6)
+    first = kp.plan(world, start, goal, cfg, rng=6, termination=kp.Termination.solution())
+    assert full and first and first.stats.stopped_by is StopReason.SOLUTION
+    # It stops within one chunk of the first solution, long before the tree is full.
+    assert first.stats.first_solution_iteration >= 0
+    assert first.stats.iterations <= first.stats.first_solution_iteration + 8 < full.stats.iterations
+    check_solution(world, first, start, goal, R, 0.0)
+
+
+def test_all_of_waits_for_every_member(warm_planner):
+    world, start, goal = _world()
+    cfg = kp.PlannerConfig(tree_size=3000, try_direct=False, chunk_iterations=8)
+    first = kp.plan(world, start, goal, cfg, rng=6, termination=kp.Termination.solution())
+    late = first.stats.iterations + 100
+    both = kp.Termination.solution() & kp.Termination.iterations(late)
+    result = kp.plan(world, start, goal, cfg, rng=6, termination=both)
+    assert result.stats.stopped_by is StopReason.ITERATIONS and result.stats.iterations == late
+    assert result and result.cost <= first.cost + 1e-9  # the tree went on improving it
+
+
+def test_predicates_compose():
+    t, n = kp.Termination.time(1.0), kp.Termination.iterations(10)
+    done = Progress(elapsed_s=2.0, iterations=10, nodes=5, solved=True)
+    assert (t | n).reason(Progress(elapsed_s=0.5, iterations=10)) is StopReason.ITERATIONS
+    assert (t & n).reason(Progress(elapsed_s=0.5, iterations=10)) is None
+    assert (t & n).reason(done) is StopReason.ITERATIONS  # "t, and then n": the last member's
+    assert (n & t).reason(done) is StopReason.TIME
+    never = kp.Termination.never()
+    assert (t | never).reason(done) is StopReason.TIME and (t & never).reason(done) is None
+    assert repr(t | n | kp.Termination.solution()) == "Termination(time(1 s) | iterations(10) | solution)"
+    assert repr((t | n) & kp.Termination.nodes(3)) == "Termination((time(1 s) | iterations(10)) & nodes(3))"
+    # Exact counts: the next poll lands on the count, and a node count cannot come sooner
+    # than one node per iteration.
+    nodes = kp.Termination.nodes(20)
+    assert nodes.next_poll(Progress(iterations=4, nodes=5)) == 19
+    assert nodes.next_poll(Progress(iterations=30, nodes=20)) is None
+    assert (nodes | n).next_poll(Progress(iterations=4, nodes=5)) == 10
+
+
+def test_bad_arguments_are_named():
+    with pytest.raises(kp.InvalidInputError, match=r"signal: expected a threading\.Event or a callable, got"):
+        kp.Termination.cancel(3)
+    with pytest.raises(kp.InvalidInputError, match=r"^n: "):
+        kp.Termination.nodes(0)
+    with pytest.raises(kp.InvalidInputError, match=r"^seconds: "):
+        kp.Termination.time(-1.0)

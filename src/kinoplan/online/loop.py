@@ -244,7 +244,7 @@ class _Runner:
         compute = [p.compute_ms for p in self.plans if p.reason != "emergency"]
         statuses: dict[str, int] = {}
         for p in self.plans:
-            statuses[p.status] = statuses.get(p.status, 0) + 1
+            statuses[p.label] = statuses.get(p.label, 0) + 1
         lateness = np.asarray(self.lateness) if self.nav.clock == "wall" else np.zeros(len(self.track_err))
         err = np.asarray(self.track_err)
         metrics = {

@@ -47,6 +47,7 @@ from .._validation import as_array, describe, finite_float
 from ..dynamics.rotation import rotation_profile
 from ..errors import InvalidInputError
 from ..limits import RobotLimits
+from ..status import ReplyStatus, Retry, reply_label
 from ..tracking.pi_tracker import PITracker
 from ..tracking.reference import ConstantHeading, PoseReference, wrap_angle
 from ..trajectory import Trajectory
@@ -103,9 +104,11 @@ class PlanRecord:
     ----------
     t_snapshot, t_effect : float
         The observation it planned from, and when its result takes over.
-    status : str
-        The planner's status (``"SOLVED"``, ``"NO_SOLUTION"``, ``"INVALID_START"``, ...),
-        or a worker status (``"WORKER_DIED"``, ``"WORKER_HUNG"``).
+    status : ReplyStatus
+        The planner's status (``SOLVED``, ``APPROXIMATE``, ``NO_SOLUTION``,
+        ``INVALID_START``, ...), or a worker status (``WORKER_DIED``, ``WORKER_HUNG``); a
+        ``str`` enum, so ``status == "SOLVED"`` holds. :attr:`label` adds the retry and
+        the exception (``"BARE:SOLVED"``, ``"EXCEPTION:RuntimeError"``).
     compute_ms : float
         Planner time (wall clock: request to reply).
     action : Action
@@ -121,11 +124,15 @@ class PlanRecord:
         The planner's tree when it keeps one (``keep_tree``).
     applied_at : float or None
         When it took effect.
+    retry : Retry or None
+        Which of the runtime's retries produced the plan, if one did.
+    error : str or None
+        With ``EXCEPTION``: the type name of what the planner raised.
     """
 
     t_snapshot: float
     t_effect: float
-    status: str
+    status: ReplyStatus
     compute_ms: float
     action: Action
     reason: str
@@ -134,6 +141,13 @@ class PlanRecord:
     pursuers: np.ndarray
     tree: Any = None
     applied_at: float | None = None
+    retry: Retry | None = None
+    error: str | None = None
+
+    @property
+    def label(self) -> str:
+        """The status as ``metrics.json`` counts it (``"SOLVED"``, ``"BARE:SOLVED"``, ...)."""
+        return reply_label(self.status, retry=self.retry, error=self.error)
 
 
 @dataclass
@@ -723,7 +737,7 @@ class Navigator:
         self._latencies.append(t - flight.t_snapshot)
         if len(self._latencies) > 200:
             del self._latencies[:100]
-        if reply.status in ("WORKER_DIED", "WORKER_HUNG"):
+        if reply.status.worker_failed:
             self.counters["worker_restarts"] += 1
         if t - flight.t_effect > self.config.max_late:
             self.counters["late"] += 1
@@ -735,7 +749,7 @@ class Navigator:
         record = PlanRecord(
             t_snapshot=flight.t_snapshot,
             t_effect=flight.t_effect,
-            status=str(reply.status),
+            status=reply.status,
             compute_ms=float(reply.compute_ms),
             action=action,
             reason=flight.reason,
@@ -743,6 +757,8 @@ class Navigator:
             obstacles=flight.obstacles,
             pursuers=flight.pursuers,
             tree=reply.tree,
+            retry=reply.retry,
+            error=reply.error,
         )
         self.last_plan = record
         self.plans.append(record)
@@ -842,7 +858,7 @@ class Navigator:
             return
         self.counters["emergencies"] += 1
         flight = _InFlight(t, t, "emergency", start, None, self._rows.copy(), self._pursuers.copy(), world_bare)
-        record = self._record(flight, PlanReply(False, "EMERGENCY", None, 0.0), action, traj.shifted(t))
+        record = self._record(flight, PlanReply(False, ReplyStatus.EMERGENCY, None, 0.0), action, traj.shifted(t))
         self._pending = None
         self._adopt(_Pending(record, t), t)
 
@@ -891,8 +907,9 @@ class Retrying:
        deeper.
 
     A back end that raises or returns something other than a ``PlanReply`` yields an
-    unsolved reply (``EXCEPTION:<type>``, ``BAD_REPLY``): a planner bug never stops the
-    robot. Every attempt's compute time is charged.
+    unsolved reply (``EXCEPTION`` with the type as ``error``, ``BAD_REPLY``): a planner
+    bug never stops the robot. A reply solved by retry 2 or 4 says so in ``retry``
+    (``BARE``, ``ESCAPE``). Every attempt's compute time is charged.
     """
 
     def __init__(self, planner: Planner, config: OnlineConfig):
@@ -911,13 +928,17 @@ class Retrying:
         except Exception as exc:
             return PlanReply(
                 solved=False,
-                status=f"EXCEPTION:{type(exc).__name__}",
+                status=ReplyStatus.EXCEPTION,
                 trajectory=None,
                 compute_ms=(time.perf_counter() - tick) * 1e3,
+                error=type(exc).__name__,
             )
         if not isinstance(reply, PlanReply):
             return PlanReply(
-                solved=False, status="BAD_REPLY", trajectory=None, compute_ms=(time.perf_counter() - tick) * 1e3
+                solved=False,
+                status=ReplyStatus.BAD_REPLY,
+                trajectory=None,
+                compute_ms=(time.perf_counter() - tick) * 1e3,
             )
         return reply
 
@@ -925,24 +946,27 @@ class Retrying:
         cfg = self.config
         bare = request.bare_world
         reply = self._ask(request)
-        if not reply.solved and reply.status == "NO_SOLUTION" and cfg.retry_effort != 1.0:
+        if not reply.solved and reply.status is ReplyStatus.NO_SOLUTION and cfg.retry_effort != 1.0:
             again = self._ask(replace(request, effort=cfg.retry_effort))
             reply = replace(again, compute_ms=again.compute_ms + reply.compute_ms)
         if bare is None:
             return reply
-        if not reply.solved and reply.status == "NO_SOLUTION" and cfg.evasion and request.world is not bare:
+        if not reply.solved and reply.status is ReplyStatus.NO_SOLUTION and cfg.evasion and request.world is not bare:
             again = self._ask(replace(request, world=inflate(bare, 0.5 * cfg.safety_margin, 0.0, 0.0)))
             if again.solved:
-                reply = replace(again, status=f"BARE:{again.status}", compute_ms=again.compute_ms + reply.compute_ms)
-        if not reply.solved and reply.status in ("INVALID_START", "INVALID_GOAL"):
+                reply = replace(again, retry=Retry.BARE, compute_ms=again.compute_ms + reply.compute_ms)
+        if not reply.solved and reply.status.invalid:
             again = self._ask(replace(request, world=bare))
             reply = replace(again, compute_ms=again.compute_ms + reply.compute_ms)
-        if not reply.solved and reply.status == "INVALID_START":
+        if not reply.solved and reply.status is ReplyStatus.INVALID_START:
             escape = _escape_world(bare, request.start, request.start_time)
             if escape is not None:
                 again = self._ask(replace(request, world=escape))
-                status = f"ESCAPE:{again.status}" if again.solved else reply.status
-                reply = replace(again, status=status, compute_ms=again.compute_ms + reply.compute_ms)
+                if again.solved:
+                    reply = replace(again, retry=Retry.ESCAPE, compute_ms=again.compute_ms + reply.compute_ms)
+                else:  # still the start's status: the escape attempt only adds its time
+                    spent = again.compute_ms + reply.compute_ms
+                    reply = replace(again, status=reply.status, error=reply.error, compute_ms=spent)
         return reply
 
 

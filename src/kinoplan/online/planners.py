@@ -21,6 +21,7 @@ import numpy as np
 
 from ..dynamics.double_integrator import DoubleIntegrator
 from ..planning.config import PlannerConfig
+from ..status import ReplyStatus
 from ..trajectory import Trajectory
 from ..world.obstacles import MovingCircle
 from ..world.world import World
@@ -89,7 +90,7 @@ class KinoplanPlanner:
         ms = (time.perf_counter() - t) * 1e3
         return PlanReply(
             solved=bool(result),
-            status=result.status.name,
+            status=ReplyStatus.of(result.status),
             trajectory=result.trajectory if result else None,
             compute_ms=ms,
             cost=float(result.cost) if result else float("nan"),
@@ -126,7 +127,9 @@ class DirectPlanner:
         if traj.duration == 0.0:
             traj = Trajectory.hold(request.goal, t0=request.start_time)
         ms = (time.perf_counter() - t) * 1e3
-        return PlanReply(solved=True, status="SOLVED", trajectory=traj, compute_ms=ms, cost=traj.cost(self.model.r))
+        return PlanReply(
+            solved=True, status=ReplyStatus.SOLVED, trajectory=traj, compute_ms=ms, cost=traj.cost(self.model.r)
+        )
 
 
 def _sampling(config=None, rng=None):

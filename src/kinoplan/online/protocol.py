@@ -13,6 +13,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ..errors import InvalidInputError
+from ..status import PlanStatus, ReplyStatus, Retry, reply_label
 from ..trajectory import Trajectory
 from ..world.world import World
 
@@ -61,15 +63,47 @@ class PlanRequest:
 @dataclass(frozen=True)
 class PlanReply:
     """A planner's answer. ``trajectory`` starts at ``request.start_time`` (snapshot frame)
-    when ``solved``; when not, ``partial`` may carry checked progress towards the goal."""
+    when ``solved``; when not, ``partial`` may carry checked progress towards the goal.
+
+    Attributes
+    ----------
+    solved : bool
+        Whether ``trajectory`` is there to drive.
+    status : ReplyStatus
+        The outcome (:class:`kinoplan.status.ReplyStatus`). A back end may also give its
+        text (``"SOLVED"``) or a :class:`~kinoplan.PlanStatus`; it is stored as the member.
+    retry : Retry or None
+        Which of the runtime's retries produced this reply, if one did.
+    error : str or None
+        With ``EXCEPTION``: the type name of what the back end raised.
+    """
 
     solved: bool
-    status: str
+    status: ReplyStatus
     trajectory: Trajectory | None
     compute_ms: float
     cost: float = float("nan")
     tree: Any = None
     partial: Trajectory | None = None
+    retry: Retry | None = None
+    error: str | None = None
+
+    def __post_init__(self) -> None:
+        status = self.status
+        if isinstance(status, PlanStatus):
+            status = ReplyStatus.of(status)
+        elif not isinstance(status, ReplyStatus):
+            try:
+                status = ReplyStatus(status)
+            except ValueError:
+                names = ", ".join(m.value for m in ReplyStatus)
+                raise InvalidInputError(f"status: expected one of {names}, got {status!r}") from None
+        object.__setattr__(self, "status", status)
+
+    @property
+    def label(self) -> str:
+        """The reply's text as ``metrics.json`` counts it (``"BARE:SOLVED"``, ...)."""
+        return reply_label(self.status, retry=self.retry, error=self.error)
 
 
 class Planner(Protocol):

@@ -21,26 +21,15 @@ then latest first contact; ties keep the order above (progress before swerving).
 from __future__ import annotations
 
 import math
-from enum import Enum
 
 import numpy as np
 
 from ..dynamics.braking import braking_trajectory
+from ..status import Action
 from ..trajectory import Trajectory
 from ..world.world import World
 
 __all__ = ["Action", "choose", "dodges", "extend"]
-
-
-class Action(Enum):
-    """What a plan cycle or the safety layer decided to drive."""
-
-    NEW = "new"  # a new plan from the planner
-    KEEP = "keep"  # the reference in force
-    PARTIAL = "partial"  # the planner's partial plan
-    BRAKE = "brake"  # brake to rest
-    DODGE = "dodge"  # a maximum-acceleration swerve
-    LATE = "late"  # (wall clock) the reply came too late and was dropped
 
 
 def extend(traj: Trajectory, t_until: float) -> Trajectory:

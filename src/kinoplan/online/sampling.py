@@ -10,8 +10,8 @@ checked in single batched calls.
 
 If no candidate is free of contact, it takes the one whose first contact comes latest,
 provided that is at least ``horizon`` seconds away (as SSL planners do: it will replan
-long before then); otherwise the reply is unsolved and the online loop keeps its last
-safe reference or brakes.
+long before then), and says so: the reply is ``APPROXIMATE``, not ``SOLVED``. Otherwise
+the reply is unsolved and the online loop keeps its last safe reference or brakes.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import numpy as np
 
 from ..dynamics.double_integrator import solve_tau
 from ..planning.config import PlannerConfig
+from ..status import ReplyStatus
 from ..trajectory import Trajectory, hermite_coeffs
 from .protocol import PlanReply, PlanRequest
 
@@ -100,12 +101,12 @@ class SamplingPlanner:
         free = np.isinf(first)
         ms = lambda: (time.perf_counter() - tick) * 1e3  # noqa: E731
         if free.any():
-            best = int(np.argmin(np.where(free, totals, np.inf)))
+            best, status = int(np.argmin(np.where(free, totals, np.inf))), ReplyStatus.SOLVED
         elif first.max() - t0 >= self.horizon:
-            best = int(np.argmax(first))
+            best, status = int(np.argmax(first)), ReplyStatus.APPROXIMATE  # collides, but late
         else:
             self._last_via = None
-            return PlanReply(solved=False, status="NO_SOLUTION", trajectory=None, compute_ms=ms())
+            return PlanReply(solved=False, status=ReplyStatus.NO_SOLUTION, trajectory=None, compute_ms=ms())
         if best == 0:
             self._last_via = None
             traj = Trajectory._trusted(np.array([t0, t0 + float(tau_d)]), c_direct)
@@ -116,4 +117,4 @@ class SamplingPlanner:
             traj = Trajectory._trusted(knots, np.stack([c1[i], c2[i]]))
         if traj.duration == 0.0:
             traj = Trajectory.hold(goal, t0=t0)
-        return PlanReply(solved=True, status="SOLVED", trajectory=traj, compute_ms=ms(), cost=float(totals[best]))
+        return PlanReply(solved=True, status=status, trajectory=traj, compute_ms=ms(), cost=float(totals[best]))

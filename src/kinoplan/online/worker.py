@@ -34,6 +34,7 @@ import threading
 import time
 import weakref
 
+from ..status import ReplyStatus
 from .protocol import Planner, PlanReply, PlanRequest
 
 __all__ = ["PlannerWorker", "ProcessPlanner", "ThreadWorker"]
@@ -56,12 +57,13 @@ def _serve(planner, conn) -> None:  # pragma: no cover - runs in the child proce
         except Exception as exc:  # reported as a status, like in-process failures
             reply = PlanReply(
                 solved=False,
-                status=f"EXCEPTION:{type(exc).__name__}",
+                status=ReplyStatus.EXCEPTION,
                 trajectory=None,
                 compute_ms=(time.perf_counter() - tick) * 1e3,
+                error=type(exc).__name__,
             )
         if reply is None or not isinstance(reply, PlanReply):
-            reply = PlanReply(solved=False, status="BAD_REPLY", trajectory=None, compute_ms=float("nan"))
+            reply = PlanReply(solved=False, status=ReplyStatus.BAD_REPLY, trajectory=None, compute_ms=float("nan"))
         conn.send(reply)
 
 
@@ -224,7 +226,7 @@ class PlannerWorker:
             return None
         waited = (time.monotonic() - self._busy_since) * 1e3
         self._restart("died" if not alive else "hung")
-        status = "WORKER_DIED" if not alive else "WORKER_HUNG"
+        status = ReplyStatus.WORKER_DIED if not alive else ReplyStatus.WORKER_HUNG
         return PlanReply(solved=False, status=status, trajectory=None, compute_ms=waited)
 
     def close(self) -> None:
@@ -286,9 +288,10 @@ class ThreadWorker:
                 except Exception as exc:
                     reply = PlanReply(
                         solved=False,
-                        status=f"EXCEPTION:{type(exc).__name__}",
+                        status=ReplyStatus.EXCEPTION,
                         trajectory=None,
                         compute_ms=(time.perf_counter() - tick) * 1e3,
+                        error=type(exc).__name__,
                     )
                 outbox.put(reply)
 
@@ -324,7 +327,7 @@ class ThreadWorker:
             self._inbox.put(None)  # if it ever wakes up, it stops
             self._start()
             self._busy_since = None
-            return PlanReply(solved=False, status="WORKER_HUNG", trajectory=None, compute_ms=waited)
+            return PlanReply(solved=False, status=ReplyStatus.WORKER_HUNG, trajectory=None, compute_ms=waited)
         self._busy_since = None
         return reply
 
@@ -359,7 +362,10 @@ class ProcessPlanner:
         while not self._worker.submit(request):
             if time.monotonic() > end:
                 return PlanReply(
-                    solved=False, status="WORKER_DIED", trajectory=None, compute_ms=(time.perf_counter() - tick) * 1e3
+                    solved=False,
+                    status=ReplyStatus.WORKER_DIED,
+                    trajectory=None,
+                    compute_ms=(time.perf_counter() - tick) * 1e3,
                 )
             time.sleep(0.005)
         while True:

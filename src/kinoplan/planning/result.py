@@ -1,46 +1,20 @@
 """What the planner returns: a status, the trajectory, the tree and statistics.
 
-Outcomes a robot meets in a match are statuses, never exceptions (see DESIGN.md):
-``PlanStatus`` is truthy only for ``SOLVED``, as OMPL's ``PlannerStatus``.
+Outcomes a robot meets in a match are statuses, never exceptions: ``PlanStatus`` (defined
+with the rest of the vocabulary in :mod:`kinoplan.status`) is truthy only for ``SOLVED``.
 """
 
 from __future__ import annotations
 
-import enum
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..status import PlanStatus, StopReason
 from ..trajectory import Trajectory
 
 __all__ = ["PlanResult", "PlanStats", "PlanStatus", "PlanTree"]
-
-
-class PlanStatus(enum.Enum):
-    """Outcome of :func:`kinoplan.plan`.
-
-    Members
-    -------
-    SOLVED
-        A collision-free trajectory from the start to the goal was found.
-    NO_SOLUTION
-        The budget ran out without reaching the goal; the result carries the best partial
-        plan towards it and a braking trajectory.
-    INVALID_START
-        The start is outside the field or in contact with an obstacle at ``start_time``.
-    INVALID_GOAL
-        The goal is outside the field, faster than ``max_speed``, or inside an obstacle
-        that never moves away (blocked at every time).
-    """
-
-    SOLVED = "solved"
-    NO_SOLUTION = "no_solution"
-    INVALID_START = "invalid_start"
-    INVALID_GOAL = "invalid_goal"
-
-    def __bool__(self) -> bool:
-        return self is PlanStatus.SOLVED
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,9 +111,8 @@ class PlanStats:
         (and so was returned, being optimal).
     compute_time_ms : float
         Wall-clock time of the whole call [ms].
-    stopped_by : str
-        ``"tree_size"``, ``"direct"``, ``"max_iterations"``, ``"time"``, ``"iterations"``,
-        ``"cancel"`` or ``"invalid"``.
+    stopped_by : StopReason
+        What stopped the planner (a ``str`` enum: ``stopped_by == "time"`` holds).
     """
 
     iterations: int = 0
@@ -154,7 +127,7 @@ class PlanStats:
     first_solution_iteration: int = -1
     direct: bool = False
     compute_time_ms: float = 0.0
-    stopped_by: str = "tree_size"
+    stopped_by: StopReason = StopReason.TREE_SIZE
 
 
 @dataclass(frozen=True, eq=False)

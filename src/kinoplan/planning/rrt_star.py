@@ -44,13 +44,14 @@ from .._validation import as_states, describe, finite_float
 from ..dynamics.braking import braking_trajectory
 from ..dynamics.double_integrator import solve_tau
 from ..errors import InvalidInputError
+from ..status import StopReason
 from ..trajectory import Trajectory
 from ..world.collision import PackedWorld
 from ..world.world import World
 from . import _kernels as K
 from .config import PlannerConfig
 from .result import PlanResult, PlanStats, PlanStatus, PlanTree
-from .termination import Termination
+from .termination import Progress, Termination, with_planner_limits
 
 __all__ = ["plan"]
 
@@ -99,7 +100,8 @@ def plan(
         trajectory starts then (``t0 = start_time``) and every edge is checked against the
         obstacles at the times it will be driven.
     termination : Termination, optional, keyword-only
-        Stops planning early (time budget, iterations, cancel); see
+        Stops planning early (time budget, iterations, nodes, first solution, cancel,
+        combined with ``|`` and ``&``); see
         :class:`~kinoplan.planning.termination.Termination`.
     previous : PlanResult or Trajectory, optional, keyword-only
         The plan being followed. With ``config.reuse_previous`` the knots of its remainder
@@ -154,13 +156,13 @@ def plan(
 
     run = _Run(world, start, goal, config, start_time, t_call)
     if not run.start_is_valid():
-        return run.finish(PlanStatus.INVALID_START, "invalid")
+        return run.finish(PlanStatus.INVALID_START, StopReason.INVALID)
     if not run.goal_is_valid():
-        return run.finish(PlanStatus.INVALID_GOAL, "invalid")
+        return run.finish(PlanStatus.INVALID_GOAL, StopReason.INVALID)
     if run.trivial():
-        return run.finish(PlanStatus.SOLVED, "direct")
+        return run.finish(PlanStatus.SOLVED, StopReason.DIRECT)
     if config.try_direct and run.direct():
-        return run.finish(PlanStatus.SOLVED, "direct")  # optimal: nothing can beat it
+        return run.finish(PlanStatus.SOLVED, StopReason.DIRECT)  # optimal: nothing can beat it
     extra = np.empty((0, 4)) if seeds is None else as_states(seeds, "seeds").reshape(-1, 4)
     if seeds is not None and np.asarray(seeds).shape[-1:] != (4,):
         raise InvalidInputError(f"seeds: expected states of shape (M, 4), got shape {np.asarray(seeds).shape}")
@@ -364,30 +366,28 @@ class _Run:
         box[2], box[3] = max(box[2], y_min), min(box[3], y_max)
         return tuple(box)
 
-    def grow(self, gen: np.random.Generator, seeds: np.ndarray, termination: Termination | None) -> str:
+    def grow(self, gen: np.random.Generator, seeds: np.ndarray, termination: Termination | None) -> StopReason:
         """Run the compiled loop in chunks until the tree is full or something stops it."""
         cfg = self.config
         self.n_seeds = int(seeds.shape[0])
         seeds = np.ascontiguousarray(seeds, dtype=np.float64)
         samples, is_goal = self._draw(gen)
-        cap = cfg.iteration_cap
-        if termination is not None and termination.max_iterations is not None:
-            cap_term = termination.max_iterations
-        else:
-            cap_term = None
+        stop = with_planner_limits(termination, cfg.tree_size, cfg.iteration_cap)
         c = self.counters
         while True:
-            if c[K.N_NODES] >= cfg.tree_size:
-                return "tree_size"
-            if termination is not None:
-                reason = termination.reason(elapsed_s=time.perf_counter() - self.t_call, iterations=int(c[K.ITER]))
-                if reason is not None:
-                    return reason
-            if c[K.ITER] >= cap:
-                return "max_iterations"
-            chunk = min(cfg.chunk_iterations, cap - int(c[K.ITER]))
-            if cap_term is not None:
-                chunk = min(chunk, cap_term - int(c[K.ITER]))
+            progress = Progress(
+                elapsed_s=time.perf_counter() - self.t_call,
+                iterations=int(c[K.ITER]),
+                nodes=int(c[K.N_NODES]),
+                solved=self.goal_reached,
+            )
+            reason = stop.reason(progress)
+            if reason is not None:
+                return reason
+            chunk = cfg.chunk_iterations
+            poll = stop.next_poll(progress)  # never None: the iteration cap is part of it
+            if poll is not None:
+                chunk = min(chunk, poll - progress.iterations)
             code = K.grow(self.kt, self.scratch, self.packed, self.fp, cfg.tree_size, samples, is_goal, seeds, chunk)
             if code == K.NEED_SAMPLES:
                 samples, is_goal = self._draw(gen)
@@ -420,7 +420,7 @@ class _Run:
             goal_index=goal_index,
         )
 
-    def finish(self, status: PlanStatus, stopped_by: str) -> PlanResult:
+    def finish(self, status: PlanStatus, stopped_by: StopReason) -> PlanResult:
         cfg = self.config
         tree = self.tree()
         trajectory = None

@@ -520,7 +520,7 @@ def _replay(rec: Recorder, result, field, realtime: bool) -> None:
             p = plans[k_plan]
             rec.plan(
                 p.t_snapshot,
-                status=p.status,
+                status=getattr(p, "label", p.status),
                 action=p.action,
                 compute_ms=p.compute_ms,
                 t_effect=p.t_effect,

@@ -193,7 +193,8 @@ def _draw_cycle(ax, result, index: int, view: EpisodeView, field: Field, *, comp
         tree_txt = f"tree {n_nodes} nodes"
     return (
         f"cycle {index + 1}/{len(result.plans)}: snapshot t = {record.t_snapshot:.2f} s, "
-        f"{tree_txt}, {record.status.lower()} ({record.action}), {record.compute_ms:.1f} ms{arrival}"
+        f"{tree_txt}, {getattr(record, 'label', record.status).lower()} ({record.action}), "
+        f"{record.compute_ms:.1f} ms{arrival}"
     )
 
 
