@@ -1,4 +1,5 @@
-"""The public contract in DESIGN.md: every name exists and means what it says."""
+"""The public contract (the README's "Library" and "Your own robot loop"): every name
+exists and means what it says."""
 
 import math
 

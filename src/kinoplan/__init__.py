@@ -1,8 +1,10 @@
 """kinoplan: real-time kinodynamic planning and tracking for omnidirectional robots
 among moving obstacles (RoboCup Middle Size League).
 
-The public names below are the contract in DESIGN.md. They are imported lazily so that
-``import kinoplan`` stays fast and front ends (plots, CLI) load only when used.
+The public names below are the contract that code outside the repository calls (the
+README's "Library" and "Your own robot loop"; tests/test_public_api.py holds them to it).
+They are imported lazily so that ``import kinoplan`` stays fast and front ends (plots,
+CLI) load only when used.
 """
 
 from __future__ import annotations

@@ -112,7 +112,7 @@ if _MODE != "0":
     try:
         import numba as _numba
     except ImportError:  # pragma: no cover - exercised only where numba is absent
-        _numba = None
+        _numba = None  # type: ignore[assignment]  # "no numba" is this module's None
     if _numba is not None:
         if _MODE == "auto":
             warm = marker_path("warm")

@@ -1,6 +1,7 @@
 """The ``kinoplan`` command line (also ``python -m kinoplan``).
 
-Sub-commands (DESIGN.md): ``demo``, ``simulate``, ``reproduce``, ``bench``. Each front end
+Sub-commands: ``demo``, ``simulate``, ``reproduce``, ``bench``, ``sweep``, ``ros``, ``ros-sim``,
+``warmup`` (the README's "Command line" lists their flags). Each front end
 is imported only when its command runs, so ``kinoplan --help`` stays instant.
 
 The command line keeps its word: every argument is checked before any work, and a bad
@@ -17,7 +18,10 @@ import re
 import sys
 import tempfile
 from pathlib import Path
-from typing import NoReturn
+from typing import TYPE_CHECKING, NoReturn
+
+if TYPE_CHECKING:
+    from .experiments import settings
 
 __all__ = ["MAX_EPISODES", "MAX_WORKERS", "main"]
 
@@ -245,7 +249,7 @@ def _check_scheduler(address: str) -> None:
         )
 
 
-def _check(args) -> object:
+def _check(args) -> settings.Settings | None:
     """Check everything the command needs before it starts; returns resolved settings or None."""
     from .errors import InvalidInputError
 

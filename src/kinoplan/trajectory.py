@@ -61,7 +61,7 @@ def hermite_coeffs(x0: np.ndarray, x1: np.ndarray, tau: np.ndarray) -> np.ndarra
     return out
 
 
-def _poly_eval(c: np.ndarray, s: np.ndarray) -> np.ndarray:
+def _poly_eval(c: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Evaluate position, velocity and acceleration of cubics ``c`` (..., 2, 4) at ``s``."""
     s = s[..., None]
     pos = c[..., 0] + s * (c[..., 1] + s * (c[..., 2] + s * c[..., 3]))

@@ -29,7 +29,7 @@ def warmup() -> float:
     from .world.world import World
 
     KinoplanPlanner(rng=0).warmup()
-    world = World(obstacles=[MovingCircle(position=(0.0, 0.0), velocity=(0.5, 0.0), radius=0.5)])
+    world = World(obstacles=(MovingCircle(position=(0.0, 0.0), velocity=(0.5, 0.0), radius=0.5),))
     coeffs = np.zeros((3, 2, 4))
     coeffs[:, 0, 0] = [-2.0, 0.0, 2.0]
     world.first_contact_edges(coeffs, np.zeros(3), np.ones(3))

@@ -103,6 +103,12 @@ class RotationProfile:
     """
 
     __slots__ = ("_accels", "_angles", "_max_accel", "_max_rate", "_rates", "_starts")
+    _starts: np.ndarray
+    _accels: np.ndarray
+    _angles: np.ndarray
+    _rates: np.ndarray
+    _max_rate: float
+    _max_accel: float
 
     def __init__(
         self,
@@ -434,12 +440,13 @@ def rotation_profile(
         raise InvalidInputError(f"wrap: expected True or False, got {describe(wrap)}")
     _check_range(th0, w0, th1, w1, vmax, acc)
 
-    best = None
+    best: tuple[tuple[float, float], float, Any] | None = None
     for target in _candidate_targets(th0, w0, th1, w1, acc, bool(wrap)):
         total, segments = _min_time_segments(target - th0, w0, w1, vmax, acc)
         key = (total, th0 - target)  # exact ties (e.g. half a turn from rest): the positive way
         if best is None or key < best[0]:
             best = (key, target, segments)
+    assert best is not None  # _candidate_targets always yields the target itself
     _, target, segments = best
     prof = _build_profile(th0, w0, segments, target, w1, vmax, acc)
     if not (np.all(np.isfinite(prof.phase_starts)) and np.all(np.isfinite(prof.phase_angles))):  # pragma: no cover

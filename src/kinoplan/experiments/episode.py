@@ -1,10 +1,11 @@
 """One online episode from the command line: ``kinoplan simulate``.
 
 Builds the paper's scenario (corner to corner among moving robots), runs the online loop
-with the chosen planner and clock, and writes ``DIR/metrics.json`` (DESIGN.md) plus a
-compact ``DIR/episode.npz`` log. Settings can come from a TOML file with the sections
-``[planner]``, ``[tracker]``, ``[sim]`` and ``[online]``; each maps onto the dataclass of
-the same name, and unknown keys are refused.
+with the chosen planner and clock, and writes ``DIR/metrics.json`` (its keys:
+:class:`kinoplan.online.loop.EpisodeResult`) plus a compact ``DIR/episode.npz`` log.
+Settings can come from a TOML file with the sections ``[planner]``, ``[tracker]``,
+``[sim]`` and ``[online]``; each maps onto the dataclass of the same name, and unknown
+keys are refused.
 """
 
 from __future__ import annotations

@@ -15,10 +15,15 @@ environment with the same seeds::
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .._validation import describe
 from ..errors import InvalidInputError
+
+if TYPE_CHECKING:
+    from ..online.navigator import Navigator
 
 __all__ = ["NavigatorPolicy"]
 
@@ -63,7 +68,8 @@ class NavigatorPolicy:
         self._low = base.action_space.low
         self._high = base.action_space.high
         self._seeds = np.random.default_rng(rng)
-        self._nav = None
+        self._nav: Navigator | None = None
+        self._goal: np.ndarray | None = None
         self._last_t = np.inf
 
     def reset(self) -> None:
@@ -92,6 +98,7 @@ class NavigatorPolicy:
             self.reset()
         self._last_t = t
         nav = self._nav
+        assert nav is not None  # reset() made it
         goal = np.asarray(observation["goal"], dtype=np.float64)
         if self._goal is None or not np.array_equal(goal, self._goal):
             nav.set_goal(goal)

@@ -102,7 +102,8 @@ class NavigationEnv(gym.Env):
     >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
     """
 
-    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 60}
+    # gymnasium declares metadata an instance attribute; by its convention a class sets it.
+    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 60}  # type: ignore[misc]
 
     def __init__(
         self,

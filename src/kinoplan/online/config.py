@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 from .._validation import nonnegative_float, positive_float
 from ..errors import InvalidInputError
@@ -182,7 +183,7 @@ class OnlineConfig:
         75 nodes, p = 0.1, r = 0.5, heading limits 0.75 rad/s and 0.75 rad/s², soft
         limits only, constant-velocity prediction, planning on the clock only, and the
         earlier fallbacks (keep, partial, brake). ``overrides`` replace fields."""
-        base = dict(
+        base: dict[str, Any] = dict(
             f_plan=3.0,
             plan_latency=0.1,
             deviation_replan=0.5,

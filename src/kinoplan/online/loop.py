@@ -19,7 +19,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -30,12 +30,26 @@ from .navigator import Navigator, NavStatus, PlanRecord
 from .protocol import Planner
 from .safety import Action
 
+if TYPE_CHECKING:
+    from .orca import OrcaController
+
 __all__ = ["EpisodeResult", "PlanRecord", "run_episode"]
 
 
 @dataclass
 class EpisodeResult:
-    """Everything an episode produced: metrics, per-tick log, plan cycles, sim history."""
+    """Everything an episode produced: metrics, per-tick log, plan cycles, sim history.
+
+    ``metrics`` is what ``kinoplan simulate`` writes to ``metrics.json``. Its keys that
+    code outside the repository reads: ``reached_goal`` (bool), ``collisions`` (int:
+    contact events), ``min_clearance`` (m: smallest distance between the robot's and an
+    obstacle's surfaces, negative when they overlapped), ``time_to_goal`` (s or None),
+    ``replans`` (int), ``plan_time_ms`` and ``control_lateness_ms`` (each
+    ``{"median": ..., "p99": ...}``). Counts by outcome: ``plan_statuses`` (by
+    :attr:`PlanRecord.label <kinoplan.online.navigator.PlanRecord.label>`), ``fallbacks``
+    (by :class:`~kinoplan.status.Action` value) and ``nav_statuses`` (by
+    :class:`~kinoplan.NavStatus` name).
+    """
 
     metrics: dict
     t: np.ndarray
@@ -118,6 +132,7 @@ def run_episode(
     from ..world.field import Field
 
     field_ = Field(length=float(snap.field_length), width=float(snap.field_width))
+    nav: Navigator | OrcaController
     if planner == "orca":
         from .orca import OrcaController
 
@@ -138,7 +153,7 @@ def run_episode(
             planner="kinoplan" if planner is None else planner,
             keep_tree=keep_tree,
         )
-    runner = _Runner(sim, nav, config, goal_pose, substeps, progress, log)
+    runner = _Runner(sim, nav, config, goal_pose, substeps, progress, log)  # either controller face
     try:
         return runner.run()
     finally:
@@ -146,7 +161,9 @@ def run_episode(
 
 
 class _Runner:
-    def __init__(self, sim, nav: Navigator, config: OnlineConfig, goal_pose, substeps: int, progress, log: bool):
+    def __init__(
+        self, sim, nav: Navigator | OrcaController, config: OnlineConfig, goal_pose, substeps: int, progress, log: bool
+    ):
         self.sim, self.nav, self.config, self.goal_pose = sim, nav, config, goal_pose
         self.substeps, self.progress, self.keep_log = substeps, progress, log
         self.dt = config.control_dt
@@ -216,7 +233,7 @@ class _Runner:
         # Give the worker its start-up (it loads compiled kernels) before the clock runs,
         # as a robot would be switched on before kick-off; bounded, never required.
         end = time.monotonic() + 30.0
-        while not self.nav.worker_ready and time.monotonic() < end:
+        while not getattr(self.nav, "worker_ready", True) and time.monotonic() < end:  # ORCA has no worker
             time.sleep(0.01)
         previous_switch = _set_switch_interval(0.0005)
         try:
@@ -239,7 +256,7 @@ class _Runner:
 
     def result(self) -> EpisodeResult:
         sim, nav = self.sim, self.nav
-        rows = list(zip(*self.log)) if self.log else [[] for _ in range(6)]
+        rows: list[Any] = list(zip(*self.log)) if self.log else [[] for _ in range(6)]
         arr = [np.asarray(r, dtype=np.float64) for r in rows]
         compute = [p.compute_ms for p in self.plans if p.reason != "emergency"]
         statuses: dict[str, int] = {}

@@ -101,6 +101,8 @@ class OrcaController:
 
     def preferred_velocity(self, position: np.ndarray) -> np.ndarray:
         """Straight at the goal at top speed, slowing so it can stop there (v² = 2 a d)."""
+        if self._goal is None:
+            raise InvalidInputError("goal: expected set_goal() before preferred_velocity(), got no goal")
         to = self._goal[:2] - position
         d = float(np.hypot(*to))
         if d < 1e-9:

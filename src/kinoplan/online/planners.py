@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -57,7 +58,7 @@ class KinoplanPlanner:
         loading holds the GIL for ~0.2 s (~10 s to compile on a cold cache)."""
         from ..planning.rrt_star import plan
 
-        world = World(obstacles=[MovingCircle(position=(0.0, 0.0), velocity=(0.5, 0.0), radius=0.5)])
+        world = World(obstacles=(MovingCircle(position=(0.0, 0.0), velocity=(0.5, 0.0), radius=0.5),))
         for start in ([-2.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]):  # a solved and an invalid start
             plan(world, start, [2.0, 0.5, 0.0, 0.0], config=self.config, rng=0)
 
@@ -138,7 +139,7 @@ def _sampling(config=None, rng=None):
     return SamplingPlanner(config, rng)
 
 
-PLANNERS = {
+PLANNERS: dict[str, Callable[..., Planner]] = {
     "kinoplan": KinoplanPlanner,
     "static-replan": StaticReplanPlanner,
     "direct": DirectPlanner,

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..trajectory import Trajectory
 from ..world.field import Field
-from ..world.obstacles import MovingCircle, TrajectoryObstacle
+from ..world.obstacles import MovingCircle, ObstacleModel, TrajectoryObstacle
 from ..world.world import World
 
 __all__ = ["inflate", "observed_world", "pursuer_worlds", "pursuit_path", "pursuit_states", "turning_path"]
@@ -136,7 +136,7 @@ def observed_world(
     their ``top_speeds``, at least their current speed); the others move at constant
     velocity (paper eqs. 3-4).
     """
-    obstacles = []
+    obstacles: list[ObstacleModel] = []
     for k, row in enumerate(rows):
         if pursuers is not None and target is not None and pursuers[k]:
             path = pursuit_path(row, target, t0, horizon, step=0.2)
@@ -156,13 +156,14 @@ def inflate(world: World, margin: float, growth: float, growth_limit: float) -> 
     uncertainty)."""
     if margin == 0.0 and growth == 0.0:
         return world
-    grown = []
+    grown: list[ObstacleModel] = []
     for ob in world.obstacles:
-        radius, rate, cap = ob.radius + margin, ob.radius_growth + growth, min(ob.growth_limit, growth_limit)
+        # The runtime's worlds hold built-in models, which all have these three fields.
+        radius, rate, cap = ob.radius + margin, ob.radius_growth + growth, min(ob.growth_limit, growth_limit)  # type: ignore[attr-defined]
         if isinstance(ob, MovingCircle):
             grown.append(MovingCircle._trusted(ob.position, ob.velocity, radius, rate, cap))
         elif isinstance(ob, TrajectoryObstacle):
             grown.append(TrajectoryObstacle._trusted(ob.trajectory, radius, rate, cap))
         else:
-            grown.append(replace(ob, radius=radius, radius_growth=rate, growth_limit=cap))
+            grown.append(replace(ob, radius=radius, radius_growth=rate, growth_limit=cap))  # type: ignore[type-var]
     return world.with_obstacles(grown)

@@ -74,9 +74,9 @@ class PlanTree:
         if len(chain) == 1:
             return None
         chain.reverse()
-        chain = np.asarray(chain)
-        knots = self.arrival_times[chain]
-        return Trajectory._trusted(knots, self.edge_coeffs[chain[1:]])
+        rows = np.asarray(chain)
+        knots = self.arrival_times[rows]
+        return Trajectory._trusted(knots, self.edge_coeffs[rows[1:]])
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """kinoplan.recording: episodes as Foxglove data, in an MCAP file or live over WebSocket.
 
-An adapter (DESIGN.md "Layers"): it reads what the runtime and the simulator produced and
+An adapter (docs/architecture.md, "Layers"): it reads what the runtime and the simulator produced and
 writes it with Foxglove's well-known schemas through ``foxglove-sdk`` (the ``foxglove``
 extra: ``pip install "kinoplan[foxglove]"``). ``import kinoplan`` never imports it.
 

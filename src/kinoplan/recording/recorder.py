@@ -422,7 +422,8 @@ class Recorder:
         if obstacles is not None:
             obs = np.asarray(obstacles, dtype=np.float64).reshape(-1, 5)
             lines = [self._line([o[:2], o[:2] + horizon * o[2:4]], _PREDICTION, thickness=0.03) for o in obs]
-            ends = [self._disc(*(o[:2] + horizon * o[2:4]), o[4], _PREDICTION, 0.02) for o in obs]
+            tips = obs[:, :2] + horizon * obs[:, 2:4]
+            ends = [self._disc(x, y, o[4], _PREDICTION, 0.02) for (x, y), o in zip(tips, obs)]
             self._log_scene("/predictions", t, [self._entity(t, "predictions", lines=lines, cylinders=ends)])
         if tree is not None and len(tree.parents) > 1:
             self._log_scene("/tree", t, [self._entity(t, "tree", lines=[self._tree_lines(tree)])])

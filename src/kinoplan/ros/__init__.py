@@ -1,6 +1,6 @@
 """kinoplan.ros: ROS 1 nodes around the :class:`~kinoplan.Navigator` and kinoplan's simulator.
 
-An adapter (DESIGN.md "Layers"): the nodes convert messages and call the runtime; every
+An adapter (docs/architecture.md, "Layers"): the nodes convert messages and call the runtime; every
 decision (planning, tracking, fallbacks, obstacle velocity estimates) stays in the
 ``Navigator``. ``import kinoplan`` never imports this package, and importing it does not
 import ``rospy``: that happens when a node is built (:mod:`kinoplan.ros._rospy` finds

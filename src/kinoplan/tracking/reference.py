@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Protocol, cast, runtime_checkable
 
 import numpy as np
 
@@ -149,14 +149,17 @@ class PoseReference:
     def __init__(self, translation: Trajectory, heading: HeadingProfile | float = 0.0, heading_t0: float | None = None):
         if not isinstance(translation, Trajectory):
             raise InvalidInputError(f"translation: expected a kinoplan Trajectory, got {describe(translation)}")
+        profile: HeadingProfile
         if isinstance(heading, float | int | np.floating | np.integer) and not isinstance(heading, bool):
-            heading = ConstantHeading(float(heading))
-        elif not (callable(getattr(heading, "angle", None)) and callable(getattr(heading, "rate", None))):
+            profile = ConstantHeading(float(heading))
+        elif callable(getattr(heading, "angle", None)) and callable(getattr(heading, "rate", None)):
+            profile = cast(HeadingProfile, heading)  # checked by its methods: any duck-typed profile
+        else:
             raise InvalidInputError(
                 f"heading: expected a number [rad] or an object with angle(t) and rate(t), got {describe(heading)}"
             )
         self._translation = translation
-        self._heading = heading
+        self._heading = profile
         self._heading_t0 = translation.t0 if heading_t0 is None else finite_float(heading_t0, "heading_t0")
         # Plain lists for the scalar fast path (built once per plan, read at 60 Hz).
         self._knots = translation.knots.tolist()

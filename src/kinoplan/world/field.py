@@ -72,7 +72,9 @@ class Field:
     @property
     def play_bounds(self) -> tuple[float, float, float, float]:
         """``(x_min, x_max, y_min, y_max)`` of the area of play [m]."""
-        return (-0.5 * self.play_length, 0.5 * self.play_length, -0.5 * self.play_width, 0.5 * self.play_width)
+        pl, pw = self.play_length, self.play_width
+        assert pl is not None and pw is not None  # __post_init__ fills them in
+        return (-0.5 * pl, 0.5 * pl, -0.5 * pw, 0.5 * pw)
 
     def contains(self, points) -> np.ndarray:
         """Whether positions ``points`` (..., 2) lie strictly inside the field -> (...) bool."""

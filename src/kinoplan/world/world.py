@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
 
@@ -76,7 +76,7 @@ class World:
     -0.5
     """
 
-    obstacles: tuple[ObstacleModel, ...] = ()
+    obstacles: Sequence[ObstacleModel] = ()  # any iterable in; stored as a tuple
     field: Field | None = dataclasses.field(default_factory=_default_field)
     robot_radius: float = 0.25
     _packed: PackedWorld = dataclasses.field(init=False, repr=False, compare=False)
