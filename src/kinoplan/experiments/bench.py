@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -51,7 +52,7 @@ def run(
     sim: str = "kinematic",
 ) -> dict:
     out = Path(out_dir)
-    results = {}
+    results: dict[str, Any] = {}
     if suite in ("all", "steering"):
         results["steering"] = bench_steering(out, pairs=20_000 if quick else 100_000)
     if suite in ("all", "world"):
@@ -75,7 +76,7 @@ def run(
     if suite in ("all", "online"):
         from . import bench_online
 
-        kwargs = {} if planners is None else {"planners": tuple(planners)}
+        kwargs: dict[str, Any] = {} if planners is None else {"planners": tuple(planners)}
         if planners is None and not _orca_available():
             kwargs["planners"] = tuple(p for p in bench_online.PLANNER_NAMES if p != "orca")
             print("bench online: the orca row needs the optional pyrvo (pip install 'kinoplan[orca]'); skipped")

@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -32,7 +33,7 @@ PLANNER_NAMES = ("kinoplan", "paper", "kinoplan-cv", "sampling", "static-replan"
 
 #: Row label -> (back end, runtime settings). Baselines run behind the product runtime,
 #: so the rows differ in the planner alone.
-VARIANTS = {
+VARIANTS: dict[str, tuple[str, dict[str, Any] | str]] = {
     "kinoplan": ("kinoplan", {}),
     "paper": ("kinoplan", "paper"),
     "kinoplan-cv": ("kinoplan", {"prediction": "constant"}),
@@ -52,7 +53,7 @@ def variant_config(label: str):
         name, overrides = VARIANTS[label]
     except KeyError:
         raise InvalidInputError(f"planners: expected some of {sorted(VARIANTS)}, got {label!r}") from None
-    config = OnlineConfig.paper() if overrides == "paper" else OnlineConfig(**overrides)
+    config = OnlineConfig.paper() if isinstance(overrides, str) else OnlineConfig(**overrides)
     return name, config
 
 

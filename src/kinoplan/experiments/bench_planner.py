@@ -24,6 +24,7 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -50,7 +51,7 @@ def scenario(seed: int, *, n_obstacles: int = N_OBSTACLES, crossing: int = N_CRO
     goal = np.asarray(goal, dtype=float)
     model = kp.DoubleIntegrator(r=0.5)
     direct = model.steer(start, goal)
-    obstacles = []
+    obstacles: list[Any] = []
     while len(obstacles) < n_obstacles:
         speed = OBSTACLE_SPEED * math.sqrt(rng.random())
         angle = 2.0 * math.pi * rng.random()
@@ -238,7 +239,7 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
             )
         growth[str(p)] = rows
 
-    box = {}
+    box: dict[str, dict[str, list[float]]] = {}
     for p in (0.0, 0.1):
         box[str(p)] = {}
         for n in box_sizes:
@@ -251,7 +252,7 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
 
     # try_direct: the same plans with and without it, in the benchmark scenario (the
     # direct edge is crossed) and in an open variant with no robot placed on the line.
-    effects = {"try_direct": {}, "reuse_previous": {}}
+    effects: dict[str, dict[str, Any]] = {"try_direct": {}, "reuse_previous": {}}
     for crossing in (N_CROSSING, 0):
         for flag in (False, True):
             cfg = dataclasses.replace(kp.PlannerConfig(), try_direct=flag)
@@ -300,7 +301,7 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
             "warm_cache_s": _first_plan_seconds(cold=False),
         }
 
-    data = {
+    data: dict[str, Any] = {
         "scenario": {
             "start": START.tolist(),
             "goal": GOAL.tolist(),
@@ -338,8 +339,8 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
     )
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
-    for ax, (p, title) in zip(axes, [("0.0", "without direct sampling"), ("0.1", "direct sampling, p = 0.1")]):
-        data_p = [[c for c in box[p][str(n)] if math.isfinite(c)] for n in box_sizes]
+    for ax, (key, title) in zip(axes, [("0.0", "without direct sampling"), ("0.1", "direct sampling, p = 0.1")]):
+        data_p = [[c for c in box[key][str(n)] if math.isfinite(c)] for n in box_sizes]
         ax.boxplot(data_p)
         ax.set_xticks(range(1, len(box_sizes) + 1), [str(n) for n in box_sizes])
         ax.set(xlabel="tree size [nodes]", title=f"Solution cost {title}")

@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
+from typing import Any
 
 __all__ = ["run"]
 
@@ -51,9 +52,9 @@ def _measure(make, label: str, *, episodes: int, trivial: int, counts=(1, 2)) ->
             out[f"episodes_per_s_{ex.workers}_workers"] = episodes / dt
             print(f"{label}: {ex.workers} worker(s): {episodes / dt:.2f} episodes/s ({dt:.1f} s for {episodes})")
     print(f"{label}: dispatch overhead {out['dispatch_ms_per_task']:.3f} ms per task ({trivial} trivial tasks)")
-    rates = [out.get(f"episodes_per_s_{n}_workers") for n in (1, 2)]
-    if None not in rates:
-        out["speedup_2_over_1"] = rates[1] / rates[0]
+    one, two = (out.get(f"episodes_per_s_{n}_workers") for n in (1, 2))
+    if one is not None and two is not None:
+        out["speedup_2_over_1"] = two / one
         print(f"{label}: two workers / one = {out['speedup_2_over_1']:.2f}x")
     return out
 
@@ -63,7 +64,7 @@ def run(out_dir: str | Path, *, episodes: int = 16, trivial: int = 1000, schedul
     from .executors import DaskExecutor, LocalExecutor
     from .sweep import _warm
 
-    results = {"episodes": episodes, "trivial_tasks": trivial}
+    results: dict[str, Any] = {"episodes": episodes, "trivial_tasks": trivial}
     results["local"] = _measure(
         lambda n: LocalExecutor(n, initializer=_warm), "local", episodes=episodes, trivial=trivial
     )

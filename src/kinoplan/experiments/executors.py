@@ -209,6 +209,7 @@ class LocalExecutor:
                 attempts[w.index] += 1
                 w.conn.send((fn, w.index, tasks[w.index]))
 
+        w: _Worker | None
         try:
             for w in self._pool:
                 feed(w)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import csv
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -134,7 +135,7 @@ def run(out_dir: str | Path, *, plots: bool = True) -> dict:
     trans, rot = translation_table(), rotation_table()
     _write_table(trans, out, "translation_table")
     _write_table(rot, out, "rotation_table")
-    result = {"translation": trans, "rotation": rot}
+    result: dict[str, Any] = {"translation": trans, "rotation": rot}
     (out / "steering.json").write_text(json.dumps(result, indent=2))
     if plots:
         result["figures"] = _plots(out)

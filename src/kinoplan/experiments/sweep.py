@@ -59,7 +59,7 @@ import time
 import tomllib
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeGuard
 
 import numpy as np
 
@@ -106,7 +106,7 @@ _TEXT_COLUMNS = frozenset({"key", "settings_hash", "planner", "preset", "worker"
 # --------------------------------------------------------------------------- settings
 
 
-def _section_classes() -> dict[str, type]:
+def _section_classes() -> dict[str, Any]:
     from ..online.config import OnlineConfig
     from ..planning.config import PlannerConfig
     from ..sim.config import SimConfig
@@ -308,7 +308,7 @@ class SweepConfig:
 
 
 def _seeds(value) -> tuple[int, ...]:
-    def is_int(v):
+    def is_int(v: object) -> TypeGuard[int]:
         return isinstance(v, int) and not isinstance(v, bool)
 
     if isinstance(value, dict):
@@ -690,7 +690,7 @@ def _plot(summary: dict, path: Path) -> None:
         position = {json.dumps(v, sort_keys=True): i for i, v in enumerate(values)}
         split = summary["split"].get(name)
         if split is None:
-            series = [(None, summary["by_setting"][name])]
+            series: list[tuple[str | None, Any]] = [(None, summary["by_setting"][name])]
         else:
             series = [(f"{split['by']} = {_fmt(s['value'])}", s["groups"]) for s in split["series"]]
         span = (max(values) - min(values)) if numeric and len(values) > 1 else 1.0

@@ -417,7 +417,7 @@ class NavigatorNode:
             try:
                 if item[0] == "plan":
                     self._publish_plan(*item[1:])
-                elif item[0] == "goal":
+                elif item[0] == "goal" and self._recorder is not None:  # only queued with a recorder
                     from ..world.field import Field
 
                     field = getattr(self.nav, "field", None) or Field.msl()
@@ -453,6 +453,7 @@ class NavigatorNode:
             )
 
     def _record_tick(self, now, pose, velocity, body, trajectory, obstacles) -> None:  # now: Navigator time
+        assert self._recorder is not None  # ticks are queued only with a recorder
         if trajectory is not None:
             ref = trajectory.state(now)
             ref_pose, ref_vel = np.array([ref[0], ref[1], pose[2]]), np.array([ref[2], ref[3], 0.0])
@@ -563,7 +564,7 @@ def run(args, sections: dict | None = None, ros_argv: list[str] | None = None) -
         max_accel=float(rospy.get_param("~max_accel", 3.0)),
         max_rate=float(rospy.get_param("~max_rate", 3.0)),
     )
-    overrides = {}
+    overrides: dict[str, Any] = {}
     if getattr(args, "record", None):
         overrides["record"] = str(args.record)
     if getattr(args, "live", False):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -54,6 +55,10 @@ def _writer_class():
         def __init__(self, *args, colors: int = 128, **kwargs):
             super().__init__(*args, **kwargs)
             self.colors = colors
+
+        # PillowWriter keeps its frames in ``_frames`` (a list of PIL images), which its
+        # type stubs do not declare.
+        _frames: list[Any]
 
         def grab_frame(self, **savefig_kwargs):
             super().grab_frame(**savefig_kwargs)

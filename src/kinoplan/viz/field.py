@@ -57,8 +57,9 @@ def field_outline(field: Field | None = None) -> list[np.ndarray]:
     """
     field = Field.msl() if field is None else field
     x0, x1, y0, y1 = field.play_bounds
-    hx, hy = 0.5 * field.play_length, 0.5 * field.play_width
-    scale = min(1.0, field.play_length / 18.0, field.play_width / 12.0)
+    hx, hy = x1, y1
+    play_length, play_width = x1 - x0, y1 - y0
+    scale = min(1.0, play_length / 18.0, play_width / 12.0)
     m = {k: v * scale for k, v in MSL_MARKINGS.items()}
     lines = [
         np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]]),
@@ -71,7 +72,7 @@ def field_outline(field: Field | None = None) -> list[np.ndarray]:
             (m["penalty_area_width"], m["penalty_area_depth"]),
             (m["goal_area_width"], m["goal_area_depth"]),
         ):
-            w = 0.5 * min(width, field.play_width)
+            w = 0.5 * min(width, play_width)
             inner = line - side * depth
             lines.append(np.array([[line, -w], [inner, -w], [inner, w], [line, w]]))
         gw, gd = 0.5 * m["goal_width"], m["goal_depth"]

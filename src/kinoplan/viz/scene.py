@@ -3,6 +3,8 @@ grid and the animation)."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..world.field import Field
@@ -113,7 +115,7 @@ class Scene:
         """Proxy artists and labels for a figure legend of this scene."""
         from matplotlib.lines import Line2D
 
-        marker = {"ls": "none", "marker": "o", "mec": "black", "mew": 0.6}
+        marker: dict[str, Any] = {"ls": "none", "marker": "o", "mec": "black", "mew": 0.6}
         handles = [
             Line2D([], [], ms=9, mfc=style.ROBOT_COLOR, **marker),
             Line2D([], [], ms=9, mfc=style.OBSTACLE_COLOR, **marker),

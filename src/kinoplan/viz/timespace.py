@@ -123,14 +123,14 @@ def _draw_cycle(ax, result, index: int, view: EpisodeView, field: Field, *, comp
                 rings.append(np.column_stack([cx + r * np.cos(a), cy + r * np.sin(a), np.full(a.size, z)]))
             dt = z_line - record.t_snapshot
             centres.append(np.column_stack([x + vx * dt, y + vy * dt, z_line]))
-        rings = _mask_outside(np.asarray(rings), bounds)
-        centres = _mask_outside(np.asarray(centres), bounds)
+        ring_lines = _mask_outside(np.asarray(rings), bounds)
+        centre_lines = _mask_outside(np.asarray(centres), bounds)
         ax.add_collection3d(
-            Line3DCollection(list(rings), colors=style.OBSTACLE_COLOR, linewidths=0.7, alpha=0.75, zorder=2)
+            Line3DCollection(list(ring_lines), colors=style.OBSTACLE_COLOR, linewidths=0.7, alpha=0.75, zorder=2)
         )
         ax.add_collection3d(
             Line3DCollection(
-                list(centres), colors=style.OBSTACLE_COLOR, linewidths=0.6, alpha=0.5, linestyles="--", zorder=2
+                list(centre_lines), colors=style.OBSTACLE_COLOR, linewidths=0.6, alpha=0.5, linestyles="--", zorder=2
             )
         )
 
