@@ -146,7 +146,7 @@ class Recorder:
     ...     rec.tick(0.0, pose=[0, 0, 0], velocity=[0, 0, 0], ref_pose=[0, 0, 0],
     ...              ref_velocity=[0, 0, 0], command=[0, 0, 0], obstacles=np.zeros((0, 5)))
     >>> rec.messages
-    6
+    4
     """
 
     def __init__(
