@@ -22,6 +22,7 @@ LAYER_OF = {
     "limits": "core",
     "_validation": "core",
     "_jit": "core",
+    "_lazy": "core",
     "_poly": "core",
     "_cubic": "core",
     "_edges": "core",

@@ -9,7 +9,7 @@ CLI) load only when used.
 
 from __future__ import annotations
 
-import importlib
+from ._lazy import lazy_namespace
 
 __version__ = "0.1.0"
 
@@ -47,15 +47,7 @@ _EXPORTS = {
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]
-
-
-def __getattr__(name: str):
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'kinoplan' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
+__getattr__, _dir = lazy_namespace(__name__, _EXPORTS)
 
 
 def __dir__():

@@ -6,25 +6,18 @@ Names are imported lazily (the kernels load Numba).
 
 from __future__ import annotations
 
-import importlib
+from .._lazy import lazy_namespace
 
 _EXPORTS = {
     "DoubleIntegrator": "kinoplan.dynamics.double_integrator",
+    "solve_tau": "kinoplan.dynamics.double_integrator",
     "TranslationLimits": "kinoplan.dynamics.limits",
+    "fit_duration": "kinoplan.dynamics.limits",
     "cruise_profile": "kinoplan.dynamics.cruise",
+    "braking_trajectory": "kinoplan.dynamics.braking",
+    "RotationProfile": "kinoplan.dynamics.rotation",
+    "rotation_profile": "kinoplan.dynamics.rotation",
 }
 
 __all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name: str):
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'kinoplan.dynamics' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return __all__
+__getattr__, __dir__ = lazy_namespace(__name__, _EXPORTS)

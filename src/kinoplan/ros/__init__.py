@@ -18,6 +18,22 @@ conversions read messages by field name, and ROS 2's messages have the same fiel
 
 from __future__ import annotations
 
-from ._rospy import RosUnavailableError, ros_available
+from .._lazy import lazy_namespace
 
-__all__ = ["RosUnavailableError", "ros_available"]
+# The nodes and conversions load on first use; none of them imports rospy at import.
+_EXPORTS = {
+    "RosUnavailableError": "kinoplan.ros._rospy",
+    "ros_available": "kinoplan.ros._rospy",
+    "NavigatorNode": "kinoplan.ros.node",
+    "NodeConfig": "kinoplan.ros.node",
+    "NodeStatus": "kinoplan.ros.node",
+    "SimNode": "kinoplan.ros.sim_node",
+    "SimNodeConfig": "kinoplan.ros.sim_node",
+    "Transform2D": "kinoplan.ros.conversions",
+    "obstacles_from_markers": "kinoplan.ros.conversions",
+    "markers_from_obstacles": "kinoplan.ros.conversions",
+    "goal_from_pose_stamped": "kinoplan.ros.conversions",
+}
+
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = lazy_namespace(__name__, _EXPORTS)
