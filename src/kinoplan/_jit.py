@@ -32,6 +32,8 @@ import sys
 import time
 from pathlib import Path
 
+from . import __version__
+
 __all__ = ["COLD_CACHE", "JIT_ENABLED", "ensure_warming", "mark_warm", "marker_path", "njit"]
 
 _PACKAGE = Path(__file__).resolve().parent
@@ -72,8 +74,6 @@ def _marker_dirs() -> list[Path]:
 
 def marker_path(kind: str = "warm") -> Path | None:
     """Where the marker of ``kind`` ("warm" or "warming") lives: the first usable folder."""
-    from . import __version__
-
     name = f"kinoplan-jit-{kind}-{__version__}-{_source_digest()}"
     for folder in _marker_dirs():
         if (folder / name).exists():
@@ -110,6 +110,7 @@ njit = _identity
 _MODE = _mode()
 if _MODE != "0":
     try:
+        # Lazy import: KINOPLAN_JIT=0 runs without importing Numba.
         import numba as _numba
     except ImportError:  # pragma: no cover - exercised only where numba is absent
         _numba = None  # type: ignore[assignment]  # "no numba" is this module's None

@@ -13,12 +13,16 @@ has been written then.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import re
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
+
+from .errors import InvalidInputError
 
 if TYPE_CHECKING:
     from .experiments import settings
@@ -214,8 +218,6 @@ def check_out_dir(path: Path, name: str = "--out") -> None:
     and the nearest existing directory must accept a new file (probed with a temporary
     file that is removed at once, so permissions, read-only mounts and /proc all count).
     """
-    from .errors import InvalidInputError
-
     text = str(path)
     try:
         if path.exists() and not path.is_dir():
@@ -236,9 +238,6 @@ def check_out_dir(path: Path, name: str = "--out") -> None:
 
 def _check_scheduler(address: str) -> None:
     """A Dask scheduler address ``tcp://HOST:PORT`` (or ``tls://``), with distributed installed."""
-    import importlib.util
-
-    from .errors import InvalidInputError
 
     m = re.fullmatch(r"(tcp|tls)://([^\s/:]+|\[[0-9a-fA-F:]+\]):(\d{1,5})", address)
     if m is None or not 0 < int(m.group(3)) < 65536:
@@ -251,8 +250,7 @@ def _check_scheduler(address: str) -> None:
 
 def _check(args) -> settings.Settings | None:
     """Check everything the command needs before it starts; returns resolved settings or None."""
-    from .errors import InvalidInputError
-
+    # Front ends are imported in the branch of their command (see the module docstring).
     if getattr(args, "out", None) is not None:
         check_out_dir(args.out)
     if getattr(args, "scheduler", None) is not None:
@@ -333,9 +331,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "demo" and args.frames:
         # Headless rendering: EGL (Mesa's software renderer will do), chosen before mujoco loads.
         os.environ.setdefault("MUJOCO_GL", "egl")
-    from .errors import InvalidInputError
 
-    try:
+    try:  # each command imports its front end here, so `kinoplan --help` stays instant
         resolved = _check(args)
         if args.command == "demo":
             from .experiments.demo import run as run_demo
@@ -358,8 +355,6 @@ def main(argv: list[str] | None = None) -> int:
 
             run_reproduce(args.out, quick=args.quick)
         elif args.command == "warmup":
-            import subprocess
-
             # A fresh interpreter, so compilation is on whatever this one decided.
             env = dict(os.environ, KINOPLAN_JIT="1")
             return subprocess.call([sys.executable, "-m", "kinoplan.warmup"], env=env)

@@ -327,6 +327,7 @@ class Trajectory:
 
     def max_speed(self) -> float:
         """Exact ``max |v(t)|``: per edge at an end or where ``v·u = 0`` (a cubic in s)."""
+        # Lazy import: the exact-speed kernel (~10 ms of import) loads only when asked for.
         from ._edges import edge_max_speed
 
         return float(edge_max_speed(self._coeffs, self.edge_durations()).max())

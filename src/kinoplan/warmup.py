@@ -18,12 +18,15 @@ def warmup() -> float:
     """Compile every kernel the planner and the world use; return the seconds it took."""
     os.environ["KINOPLAN_JIT"] = "1"
     tick = time.perf_counter()
+    # Lazy import: KINOPLAN_JIT=1 must be set before any kernel module is imported.
     from . import _jit
 
     if not _jit.JIT_ENABLED:
         raise RuntimeError("warmup needs Numba and a process started with KINOPLAN_JIT=1")
+    # Lazy import: KINOPLAN_JIT=1 must be set before any kernel module is imported.
     import numpy as np
 
+    # Lazy import: KINOPLAN_JIT=1 must be set before any kernel module is imported.
     from .online.planners import KinoplanPlanner
     from .world.obstacles import MovingCircle
     from .world.world import World

@@ -9,13 +9,14 @@ from typing import Any
 
 import numpy as np
 
+from ..dynamics.double_integrator import DoubleIntegrator
+from ..online.orca import orca_available
+
 __all__ = ["bench_steering", "run"]
 
 
 def bench_steering(out: Path, *, pairs: int = 100_000, repeats: int = 7) -> dict:
     """Microseconds per pair of ``DoubleIntegrator.arrival_time`` over random pairs (one core)."""
-    from ..dynamics.double_integrator import DoubleIntegrator
-
     rng = np.random.default_rng(0)
     x0 = rng.uniform(-10, 10, (pairs, 4))
     x1 = rng.uniform(-10, 10, (pairs, 4))
@@ -56,24 +57,29 @@ def run(
     if suite in ("all", "steering"):
         results["steering"] = bench_steering(out, pairs=20_000 if quick else 100_000)
     if suite in ("all", "world"):
+        # Lazy import: each suite loads only when it runs (some need extras).
         from . import bench_world
 
         results["world"] = bench_world.run(out)
     if suite in ("all", "planner"):
+        # Lazy import: each suite loads only when it runs (some need extras).
         from . import bench_planner
 
         results["planner"] = bench_planner.run(out, quick=quick)
     if suite in ("all", "control"):
+        # Lazy import: each suite loads only when it runs (some need extras).
         from . import bench_control
 
         results["control"] = bench_control.run(out, seeds=(1,) if quick else (1, 2), rounds=1 if quick else 2)
     if suite == "sweep":  # not part of "all": it starts Dask clusters of its own
+        # Lazy import: each suite loads only when it runs (some need extras).
         from . import bench_sweep
 
         results["sweep"] = bench_sweep.run(
             out, episodes=6 if quick else 16, trivial=200 if quick else 1000, scheduler=scheduler
         )
     if suite in ("all", "online"):
+        # Lazy import: each suite loads only when it runs (some need extras).
         from . import bench_online
 
         kwargs: dict[str, Any] = {} if planners is None else {"planners": tuple(planners)}
@@ -83,18 +89,22 @@ def run(
         n = min(episodes, 4) if quick else episodes
         results["online"] = bench_online.run(out, episodes=n, seed=seed, scheduler=scheduler, sim=sim, **kwargs)
     if suite == "physics":  # not part of "all": it needs the mujoco and gym extras
+        # Lazy import: each suite loads only when it runs (some need extras).
         from . import bench_physics
 
         results["physics"] = bench_physics.run(out, quick=quick)
     if suite == "orca-world":
+        # Lazy import: each suite loads only when it runs (some need extras).
         from . import bench_orca_world
 
         results["orca-world"] = bench_orca_world.run(out, episodes=min(episodes, 4) if quick else episodes, seed=seed)
     if suite == "soak":  # not part of "all": it measures memory over a long run, not speed
+        # Lazy import: each suite loads only when it runs (some need extras).
         from . import bench_soak
 
         results["soak"] = bench_soak.run(out, plans=1_000 if quick else 10_000, seed=seed)
     if suite == "soak-drive":  # an hour of simulated driving through one Navigator
+        # Lazy import: each suite loads only when it runs (some need extras).
         from . import bench_soak_drive
 
         results["soak-drive"] = bench_soak_drive.run(out, minutes=2.0 if quick else 60.0, seed=seed)
@@ -102,6 +112,4 @@ def run(
 
 
 def _orca_available() -> bool:
-    from ..online.orca import orca_available
-
     return orca_available()

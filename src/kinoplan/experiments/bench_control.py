@@ -15,6 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..online.config import OnlineConfig
+from .episode import episode
+
 __all__ = ["bare_ticker", "run"]
 
 
@@ -44,9 +47,6 @@ def _summary(late: np.ndarray) -> dict:
 
 
 def run(out_dir: str | Path, *, seeds=(1, 2), rounds: int = 2) -> dict:
-    from ..online.config import OnlineConfig
-    from .episode import episode
-
     rows: dict[str, list] = {"bare ticker": [], "loop, planner process": [], "loop, planner thread": []}
     updates: dict[str, list] = {"loop, planner process": [], "loop, planner thread": []}
     for _ in range(rounds):

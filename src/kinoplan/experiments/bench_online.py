@@ -27,6 +27,14 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InvalidInputError
+from ..online.config import OnlineConfig
+from ..online.planners import KinoplanPlanner, PlanRequest
+from ..world.world import World
+from .episode import episode
+from .executors import make_executor
+from .stats import bootstrap_median_ci, wilson
+
 __all__ = ["PLANNER_NAMES", "run", "summarise"]
 
 PLANNER_NAMES = ("kinoplan", "paper", "kinoplan-cv", "sampling", "static-replan", "direct", "orca")
@@ -46,9 +54,6 @@ VARIANTS: dict[str, tuple[str, dict[str, Any] | str]] = {
 
 def variant_config(label: str):
     """The :class:`~kinoplan.OnlineConfig` and back end name of a row label."""
-    from ..errors import InvalidInputError
-    from ..online.config import OnlineConfig
-
     try:
         name, overrides = VARIANTS[label]
     except KeyError:
@@ -59,17 +64,12 @@ def variant_config(label: str):
 
 def _warm() -> None:
     """Compile the planner once per worker so no episode's plan times include it."""
-    from ..online.planners import KinoplanPlanner, PlanRequest
-    from ..world.world import World
-
     KinoplanPlanner(rng=0)(
         PlanRequest(world=World(), start=np.array([-1.0, 0, 0, 0]), start_time=0.0, goal=np.array([1.0, 0, 0, 0]))
     )
 
 
 def _one(planner: str, seed: int, sim: str = "kinematic") -> dict:
-    from .episode import episode
-
     name, config = variant_config(planner)
     m = episode(seed=seed, planner=name, sections={"online": config}, simulator=sim).metrics
     return {**m, "planner": planner, "seed": seed}  # the label, not the back end's own name
@@ -81,8 +81,6 @@ def _median(values) -> float | None:
 
 
 def summarise(episodes: list[dict], planners=PLANNER_NAMES) -> list[dict]:
-    from .stats import bootstrap_median_ci, wilson
-
     rows = []
     for name in planners:
         eps = [e for e in episodes if e["planner"] == name]
@@ -150,6 +148,7 @@ def _markdown(rows: list[dict]) -> str:
 
 
 def _plots(episodes: list[dict], rows: list[dict], path: Path) -> None:
+    # Lazy import: plotting libraries load only when a figure is drawn.
     from ..viz import style
 
     plt = style.pyplot()
@@ -196,8 +195,6 @@ def run(
     :mod:`kinoplan.experiments.executors`. Either way the same seeds give the same
     episodes.
     """
-    from .executors import make_executor
-
     planners = tuple(planners)
     for label in planners:  # refuse unknown rows before any work
         variant_config(label)
@@ -207,6 +204,7 @@ def run(
     bar = None
     if progress:
         try:
+            # Lazy import: optional extra (plots): progress bars.
             from tqdm import tqdm
 
             bar = tqdm(total=len(jobs), desc=f"bench online ({sim})", unit="episode", file=sys.stderr)

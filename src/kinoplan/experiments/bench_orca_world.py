@@ -15,16 +15,18 @@ from pathlib import Path
 
 import numpy as np
 
+import kinoplan as kp
+
+from ..online.orca import OrcaController
+from .orca_world import run as run_world
+from .stats import bootstrap_median_ci, wilson
+
 __all__ = ["run"]
 
 
 def _controller(name: str):
-    import kinoplan as kp
-
     limits = kp.RobotLimits(max_speed=3.0, max_accel=3.0)
     if name == "orca":
-        from ..online.orca import OrcaController
-
         return OrcaController(limits=limits)
     if name == "paper":
         return kp.Navigator(limits=limits, config=kp.OnlineConfig.paper(), rng=0)
@@ -32,20 +34,17 @@ def _controller(name: str):
 
 
 def _one(args) -> dict:
-    from .orca_world import run as run_world
-
     name, seed = args
     res = run_world(lambda: _controller(name), seed)
     return {**res, "controller": name}
 
 
 def run(out_dir, *, episodes: int = 120, seed: int = 0, controllers=("kinoplan", "orca"), workers=None) -> list[dict]:
-    from .stats import bootstrap_median_ci, wilson
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     jobs = [(c, seed + i) for i in range(episodes) for c in controllers]
     try:
+        # Lazy import: optional extra (plots): progress bars.
         from tqdm import tqdm
     except ImportError:  # pragma: no cover
         tqdm = None

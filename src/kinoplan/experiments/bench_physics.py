@@ -24,6 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..online.config import OnlineConfig
+from .episode import episode
+from .simulators import make_simulator
+
 __all__ = ["bench_env", "bench_speed", "bench_tracking", "run"]
 
 
@@ -35,9 +39,8 @@ def bench_speed(seeds=(1, 2, 3)) -> dict:
     """Real-time factors of MuJoCo episodes (planner included, with the product default
     ``OnlineConfig()`` and the paper's preset ``OnlineConfig.paper()``) and of the bare
     simulator replaying an episode's commands."""
-    from ..online.config import OnlineConfig
+    # Lazy import: optional extra (mujoco).
     from ..physics import paper_scenario
-    from .episode import episode
 
     episode(seed=0, simulator="mujoco")  # load the compiled kernels and MuJoCo once
     res: dict = {}
@@ -90,9 +93,6 @@ TRACKER_VARIANTS = (
 
 def bench_tracking(seeds=range(1, 11), variants=TRACKER_VARIANTS) -> dict:
     """Tracking error [m] in both simulators over the same seeds, per tracker variant."""
-    from ..online.config import OnlineConfig
-    from .episode import episode
-
     seeds = list(seeds)
     rows = []
     for lookahead, a_p, a_i in variants:
@@ -129,8 +129,8 @@ def bench_tracking(seeds=range(1, 11), variants=TRACKER_VARIANTS) -> dict:
 
 def bench_env(steps: int = 300, rounds: int = 5) -> dict:
     """Microseconds per ``NavigationEnv.step`` and per bare simulator step, both simulators."""
+    # Lazy import: optional extra (gym).
     from ..gym import NavigationEnv
-    from .simulators import make_simulator
 
     res = {}
     action = np.array([0.3, 0.0, 0.0], dtype=np.float32)

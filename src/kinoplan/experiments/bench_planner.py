@@ -23,10 +23,17 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+import kinoplan as kp
+from kinoplan._jit import njit
+from kinoplan.planning import _kernels as K
+from kinoplan.trajectory import hermite_coeffs
+from kinoplan.world.collision import PackedWorld, edges_first_contact
 
 __all__ = ["GOAL", "START", "run", "scenario"]
 
@@ -44,8 +51,6 @@ def scenario(seed: int, *, n_obstacles: int = N_OBSTACLES, crossing: int = N_CRO
     ``crossing`` of the obstacles are placed to cross the straight line when the direct
     trajectory passes; the others start uniformly in the area of play.
     """
-    import kinoplan as kp
-
     rng = np.random.default_rng(seed)
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
@@ -69,8 +74,6 @@ def scenario(seed: int, *, n_obstacles: int = N_OBSTACLES, crossing: int = N_CRO
 
 
 def _plan(seed: int, config, **kwargs):
-    import kinoplan as kp
-
     world, start, goal = scenario(seed)
     return kp.plan(world, start, goal, config, rng=seed, **kwargs)
 
@@ -102,20 +105,12 @@ def _first_plan_seconds(cold: bool, mode: str = "1") -> float:
 def _edge_check_us(repeats: int = 5) -> dict:
     """Edge-check cost [us per edge] in compiled loops: through the planner's record
     signature, and the collision kernel's positional loop (``edges_first_contact``)."""
-    import time
-
-    import kinoplan as kp
-    from kinoplan._jit import njit
-    from kinoplan.planning import _kernels as K
-    from kinoplan.world.collision import PackedWorld, edges_first_contact
-
     world, _, _ = scenario(0)
     rng = np.random.default_rng(0)
     n = 4000
     x0 = np.column_stack([rng.uniform(-9, 9, n), rng.uniform(-6, 6, n), rng.uniform(-2, 2, (n, 2))])
     x1 = np.column_stack([rng.uniform(-9, 9, n), rng.uniform(-6, 6, n), rng.uniform(-2, 2, (n, 2))])
     tau, _ = kp.DoubleIntegrator(0.5).solve(x0, x1)
-    from kinoplan.trajectory import hermite_coeffs
 
     coeffs = np.ascontiguousarray(hermite_coeffs(x0, x1, tau))
     t_start = rng.uniform(0.0, 3.0, n)
@@ -149,8 +144,6 @@ def _edge_check_us(repeats: int = 5) -> dict:
 
 def _scaling(sizes, runs: int, bar) -> list:
     """Plan time per tree size (p = 0.1, no direct edge), fastest of two for small trees."""
-    import kinoplan as kp
-
     rows = []
     base = kp.PlannerConfig(try_direct=False)
     for n in sizes:
@@ -183,13 +176,13 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
     dict
         Everything written to ``planner.json``.
     """
+    # Lazy import: plotting libraries load only when a figure is drawn.
     import matplotlib
 
     matplotlib.use("Agg")
+    # Lazy import: plotting libraries load only when a figure is drawn.
     import matplotlib.pyplot as plt
     from tqdm import tqdm
-
-    import kinoplan as kp
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+import kinoplan as kp
+
 __all__ = ["rss_mb", "run"]
 
 
@@ -36,8 +38,6 @@ def rss_mb() -> float:
 
 def run(out_dir, *, plans: int = 10_000, seed: int = 0, progress: bool = True) -> dict:
     """Run ``plans`` plans and write ``bench_soak.json`` (RSS samples [MB] and plan times)."""
-    import kinoplan as kp
-
     rng = np.random.default_rng(seed)
     field = kp.Field.msl()
     config = kp.PlannerConfig(tree_size=75, goal_bias=0.1, r=0.5)

@@ -16,14 +16,14 @@ from pathlib import Path
 
 import numpy as np
 
+import kinoplan as kp
+
 from .bench_soak import rss_mb
 
 __all__ = ["run"]
 
 
 def run(out_dir, *, minutes: float = 60.0, seed: int = 0, warmup_minutes: float = 5.0) -> dict:
-    import kinoplan as kp
-
     dt = 1.0 / 60.0
     rng = np.random.default_rng(seed)
     field = kp.Field.msl()

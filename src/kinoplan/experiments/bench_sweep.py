@@ -21,6 +21,9 @@ import time
 from pathlib import Path
 from typing import Any
 
+from .executors import DaskExecutor, LocalExecutor
+from .sweep import _warm, run_one
+
 __all__ = ["run"]
 
 
@@ -37,8 +40,6 @@ def _timed(executor, fn, tasks) -> float:
 
 
 def _measure(make, label: str, *, episodes: int, trivial: int, counts=(1, 2)) -> dict:
-    from .sweep import run_one
-
     out: dict = {"executor": label}
     warm = [({"planner": "kinoplan", "online.max_time": 1.0}, s) for s in range(4)]
     tasks = [({"planner": "kinoplan"}, s) for s in range(episodes)]
@@ -61,9 +62,6 @@ def _measure(make, label: str, *, episodes: int, trivial: int, counts=(1, 2)) ->
 
 def run(out_dir: str | Path, *, episodes: int = 16, trivial: int = 1000, scheduler: str | None = None) -> dict:
     """Measure the local executor and Dask (a LocalCluster, or ``scheduler``); write ``bench_sweep.json``."""
-    from .executors import DaskExecutor, LocalExecutor
-    from .sweep import _warm
-
     results: dict[str, Any] = {"episodes": episodes, "trivial_tasks": trivial}
     results["local"] = _measure(
         lambda n: LocalExecutor(n, initializer=_warm), "local", episodes=episodes, trivial=trivial
@@ -73,6 +71,7 @@ def run(out_dir: str | Path, *, episodes: int = 16, trivial: int = 1000, schedul
         results["dask"] = _measure(lambda n: ex, f"dask {scheduler}", episodes=episodes, trivial=trivial, counts=(0,))
     else:
         try:
+            # Lazy import: optional extra (dask).
             from distributed import LocalCluster
         except ImportError:
             print('dask: not installed (pip install "kinoplan[dask]"), skipped')

@@ -19,9 +19,13 @@ Settings"). Writes into DIR:
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 
+from ..errors import InvalidInputError
+from ..online.config import OnlineConfig
 from .episode import _Progress, episode, record_outputs, summary_line, write_outputs
+from .simulators import rendered_frames
 
 __all__ = ["run"]
 
@@ -38,21 +42,15 @@ def run(
     frames: bool = False,
     recording: dict | None = None,
 ) -> dict:
+    # Lazy import: plotting libraries load only when a figure is drawn.
     from .. import viz
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    from dataclasses import replace
-
-    from ..online.config import OnlineConfig
 
     if preset not in ("product", "paper"):
-        from ..errors import InvalidInputError
-
         raise InvalidInputError(f"preset: expected 'product' or 'paper', got {preset!r}")
     if frames and sim != "mujoco":
-        from ..errors import InvalidInputError
-
         raise InvalidInputError(f"frames: rendered frames need sim='mujoco', got sim={sim!r}")
     online = OnlineConfig.paper() if preset == "paper" else OnlineConfig()
     sections = {"online": online if max_time is None else replace(online, max_time=max_time)}
@@ -88,7 +86,6 @@ def run(
         print(f"  {name:<14} {time.perf_counter() - tick:5.1f} s")
     if frames:
         tick = time.perf_counter()
-        from .simulators import rendered_frames
 
         files += rendered_frames(result, out)
         print(f"  frame_*.png    {time.perf_counter() - tick:5.1f} s")

@@ -115,6 +115,7 @@ def record_outputs(result: EpisodeResult, recording: dict, episode_wall_s: float
     ``--live`` serves ``ws://host:port`` and streams the episode at its own pace; on a
     terminal the server stays up until Enter, so a viewer can still scrub the last frame.
     """
+    # Lazy import: the recorder (foxglove extra) loads only when recording.
     from ..recording import record_episode
 
     path, live = recording.get("path"), bool(recording.get("live"))
@@ -142,6 +143,7 @@ class _Progress:
         self._total = max(1, round(total * 10))
         self._done = 0
         try:
+            # Lazy import: optional extra (plots): progress bars.
             from tqdm import tqdm
         except ImportError:  # pragma: no cover - tqdm comes with the plots extra
             self._bar = None

@@ -321,6 +321,7 @@ class DaskExecutor:
         ):
             raise InvalidInputError(f"chunk_size: expected an integer >= 1 or None, got {describe(chunk_size)}")
         try:
+            # Lazy import: optional extra (dask).
             from distributed import Client
         except ImportError:
             raise InvalidInputError(
@@ -333,6 +334,7 @@ class DaskExecutor:
             raise InvalidInputError(f"scheduler: expected a reachable Dask scheduler, got {address} ({exc})") from None
         self._chunk_size = chunk_size
         if initializer is not None:
+            # Lazy import: optional extra (dask).
             from ._dask import Initializer
 
             name = f"kinoplan-init-{initializer.__module__}.{initializer.__qualname__}"
@@ -360,6 +362,7 @@ class DaskExecutor:
         return max(1, min(MAX_CHUNK, n_tasks // (4 * self.workers)))
 
     def map_unordered(self, fn: Callable, tasks: Iterable[tuple]) -> Iterator[tuple[int, Any]]:
+        # Lazy import: optional extra (dask).
         from distributed import as_completed
 
         tasks = [tuple(t) for t in tasks]
@@ -387,6 +390,7 @@ class DaskExecutor:
 
     @staticmethod
     def _raise(future, first: int, size: int, tasks: list) -> None:
+        # Lazy import: optional extra (dask).
         from distributed.scheduler import KilledWorker
 
         exc = future.exception()

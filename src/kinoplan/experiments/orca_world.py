@@ -51,6 +51,7 @@ class OrcaWorld:
     _touching: set = field(default_factory=set)
 
     def __post_init__(self):
+        # Lazy import: optional extra (orca).
         import pyrvo
 
         self.rng = np.random.default_rng(self.seed)

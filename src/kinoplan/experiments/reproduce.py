@@ -19,7 +19,8 @@ import platform
 import time
 from pathlib import Path
 
-from . import steering
+from . import bench_online, bench_planner, steering
+from .demo import run as run_demo
 
 __all__ = ["run", "write_report"]
 
@@ -182,19 +183,13 @@ def run(out_dir: str | Path, *, quick: bool = False, episodes: int | None = None
     for row in results["steering"]["rotation"]:
         print(f"  limits {row['max_rate']}: T={row['arrival_time_s']:.4f} s (paper {row['paper_arrival_time_s']})")
 
-    from . import bench_planner
-
     results["planner"] = bench_planner.run(out / "planner", quick=quick)
     step("tree growth time and cost, box plots -> planner/")
-
-    from .demo import run as run_demo
 
     results["online"] = run_demo(
         out / "online", seed=1, animation=not quick, max_time=6.0 if quick else None, preset="paper"
     )
     step("dynamic experiment -> online/")
-
-    from . import bench_online
 
     n = episodes if episodes is not None else (2 if quick else 120)
     results["compare"] = bench_online.run(out / "compare", episodes=n, seed=2000, progress=not quick)

@@ -14,7 +14,7 @@ import numpy as np
 
 from .._validation import describe
 from ..errors import InvalidInputError
-from ..sim import SimConfig, paper_scenario
+from ..sim import ObstacleSpec, SimConfig, paper_config, paper_scenario
 
 __all__ = ["SIMULATORS", "make_simulator", "rendered_frames", "simulator_metrics"]
 
@@ -39,6 +39,7 @@ def make_simulator(kind: str, seed, config: SimConfig | None = None, *, physics=
             raise InvalidInputError("physics: only the mujoco simulator takes a PhysicsConfig, got one for kinematic")
         return paper_scenario(seed, config=config)
     if kind == "mujoco":
+        # Lazy import: optional extra (mujoco).
         from ..physics import paper_scenario as physics_scenario
 
         return physics_scenario(seed, config=config, physics=physics)
@@ -66,8 +67,8 @@ def rendered_frames(
     """
     from PIL import Image
 
+    # Lazy import: optional extra (mujoco).
     from ..physics import MujocoSimulator
-    from ..sim import ObstacleSpec, paper_config
 
     history = result.history
     n = history.obstacle_positions.shape[1]

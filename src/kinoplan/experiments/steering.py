@@ -91,6 +91,7 @@ def _finish(plt, fig, axes, title: str, path: Path, ncol: int = 1) -> str:
 
 
 def _plots(out: Path) -> list[str]:
+    # Lazy import: plotting libraries load only when a figure is drawn.
     from ..viz import style
 
     plt = style.pyplot()

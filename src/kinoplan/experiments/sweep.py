@@ -65,7 +65,16 @@ import numpy as np
 
 from .._validation import describe
 from ..errors import InvalidInputError
+from ..online.config import OnlineConfig
+from ..planning.config import PlannerConfig
+from ..sim import paper_config
+from ..sim.config import SimConfig
+from ..tracking.pi_tracker import TrackerConfig
+from .bench_online import PLANNER_NAMES, VARIANTS
+from .bench_online import _warm as warm_planner
+from .episode import episode
 from .executors import Executor, make_executor, worker_name
+from .settings import _read_bytes
 from .stats import bootstrap_median_ci, wilson
 
 __all__ = [
@@ -107,11 +116,6 @@ _TEXT_COLUMNS = frozenset({"key", "settings_hash", "planner", "preset", "worker"
 
 
 def _section_classes() -> dict[str, Any]:
-    from ..online.config import OnlineConfig
-    from ..planning.config import PlannerConfig
-    from ..sim.config import SimConfig
-    from ..tracking.pi_tracker import TrackerConfig
-
     return {"planner": PlannerConfig, "online": OnlineConfig, "sim": SimConfig, "tracker": TrackerConfig}
 
 
@@ -155,9 +159,6 @@ def _configs(settings: dict[str, Any]) -> dict[str, Any]:
     (``kinoplan-cv``: constant-velocity prediction; ``paper`` means the paper preset),
     and explicit settings win over both.
     """
-    from ..sim import paper_config
-    from .bench_online import VARIANTS
-
     classes = _section_classes()
     label = settings["planner"]
     backend, variant = VARIANTS.get(label, (label, {}))
@@ -197,8 +198,6 @@ def episode_metrics(settings: dict[str, Any], seed: int) -> dict:
     an edit here. ``episode()`` takes the obstacle count and speed as its own arguments
     (they override its ``[sim]`` section), so they are passed that way.
     """
-    from .episode import episode
-
     cfg = _configs(settings)
     sections = {name: cfg[name] for name in ("planner", "online", "sim", "tracker") if name in cfg}
     result = episode(
@@ -265,8 +264,6 @@ def run_one(settings: dict[str, Any], seed: int) -> dict[str, Any]:
 
 
 def _warm() -> None:
-    from .bench_online import _warm as warm_planner
-
     warm_planner()
 
 
@@ -334,8 +331,6 @@ def parse_sweep(data: dict, *, output: str | Path | None = None) -> SweepConfig:
     ``output`` overrides ``[sweep] output``. Every settings point is built into its
     dataclasses here, so any bad value is refused before an episode runs.
     """
-    from .bench_online import PLANNER_NAMES
-
     allowed = {"sweep", "grid", "list", *_SECTION_NAMES}
     unknown = sorted(set(data) - allowed)
     if unknown:
@@ -410,9 +405,7 @@ def parse_sweep(data: dict, *, output: str | Path | None = None) -> SweepConfig:
 
 def load_sweep(path: str | Path, *, output: str | Path | None = None) -> SweepConfig:
     """Read a sweep TOML file (see the module docstring) into a :class:`SweepConfig`."""
-    from .settings import _read_bytes  # the one check of a settings file (regular, bounded size)
-
-    raw = _read_bytes(Path(path), "--config")
+    raw = _read_bytes(Path(path), "--config")  # the one check of a settings file (regular, bounded size)
     try:
         data = tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError:
@@ -464,6 +457,7 @@ class RowStore:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._lock = open(self.path.with_name(self.path.name + ".lock"), "w")
         try:
+            # Lazy import: POSIX only.
             import fcntl
 
             fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -679,6 +673,7 @@ _COLOURS = ("#c62828", "#1565c0", "#2e7d32", "#6a1b9a")
 
 def _plot(summary: dict, path: Path) -> None:
     """One row of two panels per swept setting: contact rate and median time to goal."""
+    # Lazy import: plotting libraries load only when a figure is drawn.
     from ..viz import style
 
     plt = style.pyplot()
@@ -750,6 +745,7 @@ def _bar(total: int, initial: int, enabled: bool):
     if not enabled:
         return None
     try:
+        # Lazy import: optional extra (plots): progress bars.
         from tqdm import tqdm
     except ImportError:  # pragma: no cover - tqdm comes with the plots extra
         return None

@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+import kinoplan as kp
+
 from .._validation import describe
 from ..errors import InvalidInputError
 
@@ -52,8 +54,6 @@ class NavigatorPolicy:
     """
 
     def __init__(self, env, *, config=None, limits=None, rng: int | None = 0):
-        import kinoplan as kp
-
         base = getattr(env, "unwrapped", env)
         sim_config = getattr(base, "config", None)
         if sim_config is None or not hasattr(base, "action_space"):

@@ -137,6 +137,7 @@ class NavigationEnv(gym.Env):
         elif not isinstance(config, SimConfig):
             raise InvalidInputError(f"config: expected a SimConfig, got {describe(config)}")
         if sim == "mujoco":
+            # Lazy import: optional extra (mujoco).
             from ..physics import PhysicsConfig, require_mujoco
 
             require_mujoco()
@@ -201,6 +202,7 @@ class NavigationEnv(gym.Env):
 
     def _make_sim(self, start: np.ndarray, goal: np.ndarray, rng: np.random.Generator):
         if self.sim_kind == "mujoco":
+            # Lazy import: optional extra (mujoco).
             from ..physics import MujocoSimulator
 
             return MujocoSimulator(self.config, start, goal[:2], rng, physics=self.physics)

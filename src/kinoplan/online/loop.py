@@ -16,6 +16,7 @@ process, and control lateness is measured at every tick).
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -25,6 +26,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..limits import RobotLimits
+from ..world.field import Field
 from .config import OnlineConfig
 from .navigator import Navigator, NavStatus, PlanRecord
 from .protocol import Planner
@@ -129,11 +131,11 @@ def run_episode(
             f"of f_control, got {config.f_control:g} Hz"
         )
     snap = sim.snapshot()
-    from ..world.field import Field
 
     field_ = Field(length=float(snap.field_length), width=float(snap.field_width))
     nav: Navigator | OrcaController
     if planner == "orca":
+        # Lazy import: the ORCA baseline loads only when asked for.
         from .orca import OrcaController
 
         nav = OrcaController(
@@ -312,8 +314,6 @@ class _Runner:
 
 def _set_switch_interval(value: float) -> float:
     """Shorter GIL hand-over while the wall-clock loop runs."""
-    import sys
-
     old = sys.getswitchinterval()
     sys.setswitchinterval(value)
     return old

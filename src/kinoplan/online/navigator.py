@@ -57,6 +57,7 @@ from ..world.world import World
 from . import safety
 from .config import OnlineConfig
 from .observation import ObstacleTracker
+from .planners import make_planner
 from .prediction import inflate, observed_world, pursuer_worlds
 from .protocol import Planner, PlanReply, PlanRequest
 from .safety import Action
@@ -405,8 +406,6 @@ class Navigator:
 
     def _make_planner(self, planner, rng, keep_tree: bool):
         if isinstance(planner, str):
-            from .planners import make_planner
-
             kwargs = {"keep_tree": True} if keep_tree and planner in ("kinoplan", "static-replan") else {}
             planner = make_planner(planner, self.config.planner, rng, **kwargs)
         elif not callable(planner):
@@ -414,6 +413,7 @@ class Navigator:
         return Retrying(planner, self.config)
 
     def _start_worker(self) -> None:
+        # Lazy import: multiprocessing and the worker (~25 ms of import) load only on the wall clock.
         from .worker import PlannerWorker, ThreadWorker
 
         cls = PlannerWorker if self.config.planner_process else ThreadWorker

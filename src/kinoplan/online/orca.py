@@ -30,6 +30,7 @@ __all__ = ["OrcaController", "orca_available"]
 
 def orca_available() -> bool:
     try:
+        # Lazy import: optional extra (orca).
         import pyrvo  # noqa: F401
     except ImportError:
         return False
@@ -73,6 +74,7 @@ class OrcaController:
         heading_gain: float = 3.0,
     ):
         try:
+            # Lazy import: optional extra (orca).
             import pyrvo
         except ImportError:  # pragma: no cover - depends on the install
             raise InvalidInputError(

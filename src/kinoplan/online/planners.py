@@ -21,12 +21,14 @@ from collections.abc import Callable
 import numpy as np
 
 from ..dynamics.double_integrator import DoubleIntegrator
+from ..errors import InvalidInputError
 from ..planning.config import PlannerConfig
 from ..status import ReplyStatus
 from ..trajectory import Trajectory
 from ..world.obstacles import MovingCircle
 from ..world.world import World
 from .protocol import Planner, PlanReply, PlanRequest
+from .sampling import SamplingPlanner
 
 __all__ = [
     "PLANNERS",
@@ -56,6 +58,7 @@ class KinoplanPlanner:
     def warmup(self) -> None:
         """Load (or compile) the planner's compiled kernels now, not in the first cycle:
         loading holds the GIL for ~0.2 s (~10 s to compile on a cold cache)."""
+        # Lazy import: the planner and its compiled loop (~80 ms of import) load with the first plan.
         from ..planning.rrt_star import plan
 
         world = World(obstacles=(MovingCircle(position=(0.0, 0.0), velocity=(0.5, 0.0), radius=0.5),))
@@ -63,6 +66,7 @@ class KinoplanPlanner:
             plan(world, start, [2.0, 0.5, 0.0, 0.0], config=self.config, rng=0)
 
     def __call__(self, request: PlanRequest) -> PlanReply:
+        # Lazy import: the planner and its compiled loop (~80 ms of import) load with the first plan.
         from ..planning.rrt_star import plan
         from ..planning.termination import Termination
 
@@ -133,24 +137,16 @@ class DirectPlanner:
         )
 
 
-def _sampling(config=None, rng=None):
-    from .sampling import SamplingPlanner
-
-    return SamplingPlanner(config, rng)
-
-
 PLANNERS: dict[str, Callable[..., Planner]] = {
     "kinoplan": KinoplanPlanner,
     "static-replan": StaticReplanPlanner,
     "direct": DirectPlanner,
-    "sampling": _sampling,
+    "sampling": SamplingPlanner,
 }
 
 
 def make_planner(name: str, config: PlannerConfig | None = None, rng=None, **kwargs) -> Planner:
     """A planner back end by name (``kinoplan``, ``static-replan``, ``direct``, ``sampling``)."""
-    from ..errors import InvalidInputError
-
     try:
         factory = PLANNERS[name]
     except KeyError:

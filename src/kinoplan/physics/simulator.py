@@ -56,6 +56,7 @@ __all__ = ["MujocoSimulator", "require_mujoco"]
 def require_mujoco():
     """The ``mujoco`` module, or an ImportError that says how to install it."""
     try:
+        # Lazy import: optional extra (mujoco).
         import mujoco
     except ImportError as exc:  # pragma: no cover - depends on the install
         raise ImportError("kinoplan.physics needs MuJoCo: pip install 'kinoplan[mujoco]' (the mujoco package)") from exc

@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..world.field import Field
 
 __all__ = ["CHANNELS", "Recorder", "RecordingSummary", "record_episode"]
 
@@ -93,6 +94,7 @@ _EDGE_SAMPLES = 3
 
 def _foxglove():
     try:
+        # Lazy import: optional extra (foxglove), imported when a recording starts.
         import foxglove
         import foxglove.channels
         import foxglove.messages
@@ -478,8 +480,6 @@ def record_episode(
     -------
     RecordingSummary
     """
-    from ..world.field import Field
-
     wall0 = time.perf_counter()
     field = field or Field.msl()
     robot_radius = float(getattr(result, "robot_radius", 0.25))

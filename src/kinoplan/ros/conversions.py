@@ -194,6 +194,7 @@ def _header(header, frame_id: str, stamp) -> None:
 
 def twist_from_body(body) -> Any:
     """``(u, v, r)`` body-frame command → ``geometry_msgs/Twist`` (x forward, y left)."""
+    # Lazy import: ROS 1 loads only when a node or a message is built: kinoplan.ros imports without it.
     from geometry_msgs.msg import Twist
 
     msg = Twist()
@@ -203,6 +204,7 @@ def twist_from_body(body) -> Any:
 
 def odometry_from_state(pose, velocity, *, stamp, frame_id: str = "odom", child_frame_id: str = "base_link"):
     """``[x, y, θ]`` and world-frame ``[ẋ, ẏ, ω]`` → ``nav_msgs/Odometry`` (twist in the body frame)."""
+    # Lazy import: ROS 1 loads only when a node or a message is built: kinoplan.ros imports without it.
     from nav_msgs.msg import Odometry
 
     msg = Odometry()
@@ -220,6 +222,7 @@ def odometry_from_state(pose, velocity, *, stamp, frame_id: str = "odom", child_
 
 
 def _cylinder(marker_id: int, x: float, y: float, radius: float, *, frame_id, stamp, ns, rgba, height=0.4):
+    # Lazy import: ROS 1 loads only when a node or a message is built: kinoplan.ros imports without it.
     from visualization_msgs.msg import Marker
 
     m = Marker()
@@ -236,6 +239,7 @@ def _cylinder(marker_id: int, x: float, y: float, radius: float, *, frame_id, st
 def markers_from_obstacles(rows, ids=None, *, frame_id: str, stamp=None, with_velocity: bool = True, ns="obstacles"):
     """``(K, 5)`` obstacle rows → ``visualization_msgs/MarkerArray`` in the format that
     :func:`obstacles_from_markers` reads (velocity in ``points[0]`` when ``with_velocity``)."""
+    # Lazy import: ROS 1 loads only when a node or a message is built: kinoplan.ros imports without it.
     from geometry_msgs.msg import Point
     from visualization_msgs.msg import MarkerArray
 
@@ -253,6 +257,7 @@ def markers_from_obstacles(rows, ids=None, *, frame_id: str, stamp=None, with_ve
 def path_from_trajectory(traj, *, frame_id: str, to_stamp, dt: float = 0.05):
     """A ``kp.Trajectory`` (x, y over time) → ``nav_msgs/Path``; ``to_stamp(t)`` gives each
     pose's ``header.stamp``, headings follow the direction of travel."""
+    # Lazy import: ROS 1 loads only when a node or a message is built: kinoplan.ros imports without it.
     from geometry_msgs.msg import PoseStamped
     from nav_msgs.msg import Path
 
@@ -274,6 +279,7 @@ def path_from_trajectory(traj, *, frame_id: str, to_stamp, dt: float = 0.05):
 def plan_markers(last_plan, *, frame_id: str, stamp, horizon: float = 2.0):
     """Markers of one plan cycle: predicted obstacles (their constant-velocity paths and
     positions at the plan's end), the tree's edges, the reference translation."""
+    # Lazy import: ROS 1 loads only when a node or a message is built: kinoplan.ros imports without it.
     from geometry_msgs.msg import Point
     from visualization_msgs.msg import Marker, MarkerArray
 

@@ -50,7 +50,10 @@ from typing import Any
 
 import numpy as np
 
+import kinoplan as kp
+
 from ..errors import InvalidInputError
+from ..world.field import Field
 from . import conversions as conv
 from ._rospy import import_rospy
 
@@ -158,6 +161,7 @@ class NavigatorNode:
 
     def __init__(self, navigator, config: NodeConfig | None = None, *, ns: str = ""):
         self.rospy = rospy = import_rospy()
+        # Lazy import: ROS 1 loads only when a node or a message is built: kinoplan.ros imports without it.
         from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
         from nav_msgs.msg import Odometry, Path
         from std_msgs.msg import String
@@ -182,6 +186,7 @@ class NavigatorNode:
         self._t0: float | None = None  # ROS time of the first tick: the Navigator's t = 0
         self._tf = None
         try:
+            # Lazy import: ROS 1 loads only when a node or a message is built: kinoplan.ros imports without it.
             import tf2_ros
 
             self._tf = tf2_ros.Buffer()
@@ -205,6 +210,7 @@ class NavigatorNode:
         ]
         self._recorder = None
         if self.config.record or self.config.live:
+            # Lazy import: the recorder (~45 ms of import) loads only when recording.
             from ..recording import Recorder
 
             self._recorder = Recorder(
@@ -418,8 +424,6 @@ class NavigatorNode:
                 if item[0] == "plan":
                     self._publish_plan(*item[1:])
                 elif item[0] == "goal" and self._recorder is not None:  # only queued with a recorder
-                    from ..world.field import Field
-
                     field = getattr(self.nav, "field", None) or Field.msl()
                     self._recorder.field(field, goal=item[2], t=max(item[1], 0.0))
                 elif self._recorder is not None:
@@ -545,8 +549,6 @@ def run(args, sections: dict | None = None, ros_argv: list[str] | None = None) -
     ``~planner`` (dicts) override their fields, ``~robot_radius``, ``~max_speed``,
     ``~max_accel``, ``~max_rate`` set the robot.
     """
-    import kinoplan as kp
-
     rospy = import_rospy()
     rospy.init_node("kinoplan", argv=["kinoplan", *(ros_argv or [])], disable_signals=False)
     sections = dict(sections or {})

@@ -33,6 +33,7 @@ they read ``/use_sim_time`` as set.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import threading
@@ -93,6 +94,7 @@ class SimNode:
 
     def __init__(self, sim, config: SimNodeConfig | None = None, *, ns: str = ""):
         self.rospy = rospy = import_rospy()
+        # Lazy import: ROS 1 loads only when a node or a message is built: kinoplan.ros imports without it.
         from geometry_msgs.msg import PoseStamped, TransformStamped, Twist
         from nav_msgs.msg import Odometry
         from rosgraph_msgs.msg import Clock
@@ -124,6 +126,7 @@ class SimNode:
         )
         self._tf = self._static_tf = None
         try:
+            # Lazy import: ROS 1 loads only when a node or a message is built: kinoplan.ros imports without it.
             import tf2_ros
 
             self._tf = tf2_ros.TransformBroadcaster()
@@ -253,8 +256,7 @@ class SimNode:
 def run(args, ros_argv: list[str] | None = None) -> int:
     """``kinoplan ros-sim``: the paper's scenario (``args.seed``, ``args.obstacles``,
     ``args.obstacle_speed``) as a node until shutdown or ``args.max_time``."""
-    import dataclasses
-
+    # Lazy import: kinoplan's simulator (~0.5 s with its kernels) loads only when the node runs.
     from ..sim import paper_config, paper_scenario
 
     rospy = import_rospy()

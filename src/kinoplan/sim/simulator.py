@@ -91,6 +91,7 @@ class SimSnapshot:
 
         Imports :mod:`kinoplan.world` on first use.
         """
+        # Lazy import: the world (~0.3 s of import with its kernels) loads on first use.
         import kinoplan as kp
 
         obstacles = [

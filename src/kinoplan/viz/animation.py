@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InvalidInputError
 from ..world.field import Field
 from . import style
 from ._episode import EpisodeView, metrics_title, output_path
@@ -44,6 +45,7 @@ def frame_times(t_end: float, fps: float = 15.0, *, speed: float = 1.0, max_fram
 
 
 def _writer_class():
+    # Lazy import: plotting libraries load only when a figure is drawn.
     from matplotlib.animation import PillowWriter
     from PIL import Image
 
@@ -132,8 +134,6 @@ def animate(
     pathlib.Path
     """
     if not fps > 0 or not speed > 0 or int(max_frames) < 2:
-        from ..errors import InvalidInputError
-
         raise InvalidInputError(
             f"fps, speed, max_frames: expected fps > 0, speed > 0 and max_frames >= 2, got "
             f"{fps!r}, {speed!r}, {max_frames!r}"

@@ -117,6 +117,7 @@ def draw_field(ax, field: Field | None = None, *, margin: float = 0.0, lw: float
     ([-11.0, 11.0], 1.0)
     >>> plt.close(fig)
     """
+    # Lazy import: plotting libraries load only when a figure is drawn.
     from matplotlib.patches import Rectangle
 
     field = Field.msl() if field is None else field

@@ -39,6 +39,7 @@ class Scene:
     """
 
     def __init__(self, ax, view: EpisodeView, goal, field: Field | None = None, *, lw: float = 1.0):
+        # Lazy import: plotting libraries load only when a figure is drawn.
         from matplotlib.collections import EllipseCollection, LineCollection
         from matplotlib.lines import Line2D
         from matplotlib.patches import Circle
@@ -113,6 +114,7 @@ class Scene:
 
     def legend_handles(self):
         """Proxy artists and labels for a figure legend of this scene."""
+        # Lazy import: plotting libraries load only when a figure is drawn.
         from matplotlib.lines import Line2D
 
         marker: dict[str, Any] = {"ls": "none", "marker": "o", "mec": "black", "mew": 0.6}

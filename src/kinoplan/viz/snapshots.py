@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from ..errors import InvalidInputError
 from ..world.field import Field
 from . import style
 from ._episode import EpisodeView, metrics_title, output_path
@@ -36,8 +37,6 @@ def snapshot_times(result, interval: float = 1.4, *, max_panels: int | None = No
     [0.0, 1.4, 2.8]
     """
     if not interval > 0.0:
-        from ..errors import InvalidInputError
-
         raise InvalidInputError(f"interval: expected a time > 0 s, got {interval!r}")
     history = result.history
     if callable(history):

@@ -37,10 +37,12 @@ SWITCH_COLOR = "#ffa726"
 def pyplot():
     """``matplotlib.pyplot`` on the Agg backend (works without a display)."""
     try:
+        # Lazy import: plotting libraries load only when a figure is drawn.
         import matplotlib
     except ImportError as exc:  # pragma: no cover - depends on the install
         raise SystemExit("figures need matplotlib: pip install 'kinoplan[plots]'") from exc
     matplotlib.use("Agg", force=True)
+    # Lazy import: plotting libraries load only when a figure is drawn.
     import matplotlib.pyplot as plt
 
     plt.rcParams.update({"figure.dpi": 110, "axes.grid": True, "grid.alpha": 0.3, "font.size": 9})

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from ..errors import InvalidInputError
 from ..world.field import Field
 from . import style
 from ._episode import EpisodeView, metrics_title, output_path, trajectory_points
@@ -85,6 +86,7 @@ def _mask_outside(points: np.ndarray, bounds) -> np.ndarray:
 
 def _draw_cycle(ax, result, index: int, view: EpisodeView, field: Field, *, compact: bool = False) -> str:
     """Draw plan cycle ``index`` into 3-D axes ``ax``; returns a one-line caption."""
+    # Lazy import: plotting libraries load only when a figure is drawn.
     from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
     record = result.plans[index]
@@ -199,6 +201,7 @@ def _draw_cycle(ax, result, index: int, view: EpisodeView, field: Field, *, comp
 
 
 def _legend_handles():
+    # Lazy import: plotting libraries load only when a figure is drawn.
     from matplotlib.lines import Line2D
 
     return (
@@ -223,8 +226,6 @@ def _legend_handles():
 
 def _require_plans(result) -> None:
     if not result.plans:
-        from ..errors import InvalidInputError
-
         raise InvalidInputError("result: expected an episode with at least one plan cycle, got none")
 
 
@@ -274,8 +275,6 @@ def plot_timespace(
     _require_plans(result)
     index = default_cycle(result) if index is None else int(index)
     if not -len(result.plans) <= index < len(result.plans):
-        from ..errors import InvalidInputError
-
         raise InvalidInputError(f"index: expected a plan cycle in [0, {len(result.plans)}), got {index}")
     index %= len(result.plans)
     field = Field.msl() if field is None else field
