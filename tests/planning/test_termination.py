@@ -145,6 +145,12 @@ def test_predicates_compose():
     assert nodes.next_poll(Progress(iterations=4, nodes=5)) == 19
     assert nodes.next_poll(Progress(iterations=30, nodes=20)) is None
     assert (nodes | n).next_poll(Progress(iterations=4, nodes=5)) == 10
+    # check() is reason() and next_poll() in one pass, for every kind of condition.
+    fired = kp.Termination.cancel(lambda: True)
+    for term in (t, n, nodes, fired, t | n, t & n, nodes | n | t, (t | nodes) & n, never, n | fired):
+        for progress in (Progress(iterations=4, nodes=5), done, Progress(elapsed_s=3.0, iterations=2)):
+            why = term.reason(progress)
+            assert term.check(progress) == (why, None if why is not None else term.next_poll(progress))
 
 
 def test_bad_arguments_are_named():

@@ -381,12 +381,11 @@ class _Run:
                 nodes=int(c[K.N_NODES]),
                 solved=self.goal_reached,
             )
-            reason = stop.reason(progress)
+            reason, poll = stop.check(progress)
             if reason is not None:
                 return reason
             chunk = cfg.chunk_iterations
-            poll = stop.next_poll(progress)  # never None: the iteration cap is part of it
-            if poll is not None:
+            if poll is not None:  # never None: the iteration cap is part of the condition
                 chunk = min(chunk, poll - progress.iterations)
             code = K.grow(self.kt, self.scratch, self.packed, self.fp, cfg.tree_size, samples, is_goal, seeds, chunk)
             if code == K.NEED_SAMPLES:

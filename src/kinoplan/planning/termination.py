@@ -91,6 +91,12 @@ class Termination:
         time): what lets :meth:`iterations` and :meth:`nodes` stop exactly."""
         return None
 
+    def check(self, progress: Progress) -> tuple[StopReason | None, int | None]:
+        """:meth:`reason` and, while it is ``None``, :meth:`next_poll`, in one call (the
+        planner asks this once per chunk)."""
+        why = self.reason(progress)
+        return (why, None) if why is not None else (None, self.next_poll(progress))
+
     # -- construction ------------------------------------------------------------------
 
     @staticmethod
@@ -233,13 +239,13 @@ class _SolutionFound(Termination):
 
 
 class _Cancel(Termination):
-    __slots__ = ("check",)
+    __slots__ = ("fired",)
 
-    def __init__(self, check: Callable[[], object]):
-        self.check = check
+    def __init__(self, fired: Callable[[], object]):
+        self.fired = fired
 
     def reason(self, progress: Progress) -> StopReason | None:
-        return StopReason.CANCEL if self.check() else None
+        return StopReason.CANCEL if self.fired() else None
 
     def _text(self) -> str:
         return "cancel"
@@ -263,6 +269,18 @@ class _AnyOf(Termination):
     def next_poll(self, progress: Progress) -> int | None:
         polls = [n for n in (p.next_poll(progress) for p in self.parts) if n is not None]
         return min(polls) if polls else None
+
+    def check(self, progress: Progress) -> tuple[StopReason | None, int | None]:
+        # One pass, no lists: this runs once per chunk of the planner's compiled loop.
+        soonest = None
+        for part in self.parts:
+            why = part.reason(progress)
+            if why is not None:
+                return why, None
+            n = part.next_poll(progress)
+            if n is not None and (soonest is None or n < soonest):
+                soonest = n
+        return None, soonest
 
     def _text(self) -> str:
         return " | ".join(p._text() for p in self.parts) or "never"
