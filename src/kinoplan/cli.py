@@ -16,7 +16,6 @@ import argparse
 import importlib.util
 import os
 import re
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -356,6 +355,8 @@ def main(argv: list[str] | None = None) -> int:
 
             run_reproduce(args.out, quick=args.quick)
         elif args.command == "warmup":
+            import subprocess  # ~5 ms of import that `kinoplan --help` need not pay
+
             # A fresh interpreter, so compilation is on whatever this one decided.
             env = dict(os.environ, KINOPLAN_JIT="1")
             return subprocess.call([sys.executable, "-m", "kinoplan.warmup"], env=env)
