@@ -160,3 +160,19 @@ def test_bad_arguments_are_named():
         kp.Termination.nodes(0)
     with pytest.raises(kp.InvalidInputError, match=r"^seconds: "):
         kp.Termination.time(-1.0)
+
+
+class _AfterNodes(kp.Termination):
+    """A condition of one's own: stop once the tree has a tenth of the iterations in nodes."""
+
+    def reason(self, progress):
+        return StopReason.NODES if progress.iterations >= 40 and progress.nodes * 10 >= progress.iterations else None
+
+
+def test_a_subclass_is_a_condition(warm_planner):
+    world, start, goal = _world()
+    cfg = kp.PlannerConfig(tree_size=500, try_direct=False, chunk_iterations=8)
+    term = _AfterNodes() | kp.Termination.iterations(400)
+    result = kp.plan(world, start, goal, cfg, rng=7, termination=term)
+    assert result.stats.stopped_by is StopReason.NODES and 40 <= result.stats.iterations < 400
+    assert repr(term) == "Termination(_AfterNodes | iterations(400))"

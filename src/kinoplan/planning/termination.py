@@ -54,7 +54,8 @@ class Termination:
     Build leaves with :meth:`time`, :meth:`iterations`, :meth:`nodes`, :meth:`solution`
     and :meth:`cancel`; combine them with ``|`` (any) and ``&`` (all). The planner always
     also stops when the tree reaches ``PlannerConfig.tree_size`` or after
-    ``PlannerConfig.max_iterations``.
+    ``PlannerConfig.max_iterations``. A condition of your own is a subclass that
+    overrides :meth:`reason` (and :meth:`next_poll`, if it must stop at an exact count).
 
     Examples
     --------
@@ -163,7 +164,7 @@ class Termination:
         return f"Termination({self._text()})"
 
     def _text(self) -> str:
-        raise NotImplementedError
+        return type(self).__name__
 
 
 def _parts(term: Termination, kind: type) -> tuple[Termination, ...]:
