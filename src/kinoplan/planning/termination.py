@@ -213,17 +213,19 @@ class _IterationCount(Termination):
 
 
 class _NodeCount(Termination):
-    __slots__ = ("n", "why")
+    __slots__ = ("exact", "n", "why")
 
-    def __init__(self, n: int, why: StopReason = StopReason.NODES):
-        self.n, self.why = n, why
+    def __init__(self, n: int, why: StopReason = StopReason.NODES, *, exact: bool = True):
+        self.n, self.why, self.exact = n, why, exact
 
     def reason(self, progress: Progress) -> StopReason | None:
         return self.why if progress.nodes >= self.n else None
 
     def next_poll(self, progress: Progress) -> int | None:
+        if not self.exact or progress.nodes >= self.n:
+            return None
         # An iteration adds at most one node: the count cannot be reached sooner.
-        return progress.iterations + (self.n - progress.nodes) if progress.nodes < self.n else None
+        return progress.iterations + (self.n - progress.nodes)
 
     def _text(self) -> str:
         return f"nodes({self.n})" if self.why is StopReason.NODES else f"{self.why}({self.n})"
@@ -316,6 +318,7 @@ def with_planner_limits(termination: Termination | None, tree_size: int, max_ite
     """``termination`` joined with the planner's own stops: the tree size first, then the
     caller's condition, then the iteration cap (the order in which reasons are reported)."""
     inner = _parts(termination, _AnyOf) if termination is not None else ()
-    first = _NodeCount(tree_size, StopReason.TREE_SIZE)
+    # The compiled loop itself stops at the tree size: no extra polls for it.
+    first = _NodeCount(tree_size, StopReason.TREE_SIZE, exact=False)
     last = _IterationCount(max_iterations, StopReason.MAX_ITERATIONS)
     return _AnyOf((first, *inner, last))
