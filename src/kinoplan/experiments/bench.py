@@ -99,6 +99,7 @@ def run(
 
         results["orca-world"] = bench_orca_world.run(out, episodes=min(episodes, 4) if quick else episodes, seed=seed)
     if suite == "ros":  # not part of "all": it needs ROS 1 and starts a master of its own
+        # Lazy import: each suite loads only when it runs (some need extras).
         from . import bench_ros
 
         results["ros"] = bench_ros.run(out, seeds=(1,) if quick else (1, 2, 3))
@@ -107,6 +108,13 @@ def run(
         from . import bench_soak
 
         results["soak"] = bench_soak.run(out, plans=1_000 if quick else 10_000, seed=seed)
+    if suite == "recording":  # not part of "all": it needs the foxglove extra
+        # Lazy import: each suite loads only when it runs (some need extras).
+        from . import bench_recording
+
+        n = 2 if quick else min(episodes, 5)
+        seeds = tuple(range(seed, seed + n))
+        results["recording"] = bench_recording.run(out, seeds=seeds, wall_seeds=seeds[:1] if quick else seeds[:2])
     if suite == "soak-drive":  # an hour of simulated driving through one Navigator
         # Lazy import: each suite loads only when it runs (some need extras).
         from . import bench_soak_drive
