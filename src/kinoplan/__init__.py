@@ -9,7 +9,7 @@ CLI) load only when used.
 
 from __future__ import annotations
 
-from ._lazy import lazy_namespace
+import importlib
 
 __version__ = "0.1.0"
 
@@ -47,7 +47,17 @@ _EXPORTS = {
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]
-__getattr__, _dir = lazy_namespace(__name__, _EXPORTS)
+
+
+# The same lazy namespace as kinoplan._lazy gives the subpackages, written out here so
+# that `import kinoplan` reads one module only.
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'kinoplan' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
 
 
 def __dir__():
