@@ -18,18 +18,21 @@ def warmup() -> float:
     """Compile every kernel the planner and the world use; return the seconds it took."""
     os.environ["KINOPLAN_JIT"] = "1"
     tick = time.perf_counter()
+    # Lazy import: KINOPLAN_JIT=1 must be set before any kernel module is imported.
     from . import _jit
 
     if not _jit.JIT_ENABLED:
         raise RuntimeError("warmup needs Numba and a process started with KINOPLAN_JIT=1")
+    # Lazy import: KINOPLAN_JIT=1 must be set before any kernel module is imported.
     import numpy as np
 
+    # Lazy import: KINOPLAN_JIT=1 must be set before any kernel module is imported.
     from .online.planners import KinoplanPlanner
     from .world.obstacles import MovingCircle
     from .world.world import World
 
     KinoplanPlanner(rng=0).warmup()
-    world = World(obstacles=[MovingCircle(position=(0.0, 0.0), velocity=(0.5, 0.0), radius=0.5)])
+    world = World(obstacles=(MovingCircle(position=(0.0, 0.0), velocity=(0.5, 0.0), radius=0.5),))
     coeffs = np.zeros((3, 2, 4))
     coeffs[:, 0, 0] = [-2.0, 0.0, 2.0]
     world.first_contact_edges(coeffs, np.zeros(3), np.ones(3))

@@ -30,12 +30,15 @@ from pathlib import Path
 
 import numpy as np
 
+from .bench_online import _warm
+from .episode import episode, episode_goal
+
 __all__ = ["run"]
 
 
 def _one(seed: int, clock: str, mode: str, path: Path) -> dict:
+    # Lazy import: optional extra (foxglove), imported when a recording starts.
     from ..recording import Recorder, TickStream, record_episode
-    from .episode import episode, episode_goal
 
     stream = None
     if mode == "tick":
@@ -79,8 +82,8 @@ def _one(seed: int, clock: str, mode: str, path: Path) -> dict:
 
 def run(out_dir: str | Path, *, seeds=(0, 1, 2, 3, 4), wall_seeds=(0, 1)) -> dict:
     """Measure every (clock, mode) over ``seeds`` (sim clock) and ``wall_seeds`` (wall clock)."""
+    # Lazy import: optional extra (foxglove), imported when a recording starts.
     from ..recording import Recorder
-    from .bench_online import _warm
 
     _warm()
     out = Path(out_dir)

@@ -19,6 +19,10 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
+from typing import Any
+
+from .executors import DaskExecutor, LocalExecutor
+from .sweep import _warm, run_one
 
 __all__ = ["run"]
 
@@ -36,8 +40,6 @@ def _timed(executor, fn, tasks) -> float:
 
 
 def _measure(make, label: str, *, episodes: int, trivial: int, counts=(1, 2)) -> dict:
-    from .sweep import run_one
-
     out: dict = {"executor": label}
     warm = [({"planner": "kinoplan", "online.max_time": 1.0}, s) for s in range(4)]
     tasks = [({"planner": "kinoplan"}, s) for s in range(episodes)]
@@ -51,19 +53,16 @@ def _measure(make, label: str, *, episodes: int, trivial: int, counts=(1, 2)) ->
             out[f"episodes_per_s_{ex.workers}_workers"] = episodes / dt
             print(f"{label}: {ex.workers} worker(s): {episodes / dt:.2f} episodes/s ({dt:.1f} s for {episodes})")
     print(f"{label}: dispatch overhead {out['dispatch_ms_per_task']:.3f} ms per task ({trivial} trivial tasks)")
-    rates = [out.get(f"episodes_per_s_{n}_workers") for n in (1, 2)]
-    if None not in rates:
-        out["speedup_2_over_1"] = rates[1] / rates[0]
+    one, two = (out.get(f"episodes_per_s_{n}_workers") for n in (1, 2))
+    if one is not None and two is not None:
+        out["speedup_2_over_1"] = two / one
         print(f"{label}: two workers / one = {out['speedup_2_over_1']:.2f}x")
     return out
 
 
 def run(out_dir: str | Path, *, episodes: int = 16, trivial: int = 1000, scheduler: str | None = None) -> dict:
     """Measure the local executor and Dask (a LocalCluster, or ``scheduler``); write ``bench_sweep.json``."""
-    from .executors import DaskExecutor, LocalExecutor
-    from .sweep import _warm
-
-    results = {"episodes": episodes, "trivial_tasks": trivial}
+    results: dict[str, Any] = {"episodes": episodes, "trivial_tasks": trivial}
     results["local"] = _measure(
         lambda n: LocalExecutor(n, initializer=_warm), "local", episodes=episodes, trivial=trivial
     )
@@ -72,6 +71,7 @@ def run(out_dir: str | Path, *, episodes: int = 16, trivial: int = 1000, schedul
         results["dask"] = _measure(lambda n: ex, f"dask {scheduler}", episodes=episodes, trivial=trivial, counts=(0,))
     else:
         try:
+            # Lazy import: optional extra (dask).
             from distributed import LocalCluster
         except ImportError:
             print('dask: not installed (pip install "kinoplan[dask]"), skipped')

@@ -1,10 +1,11 @@
 """One online episode from the command line: ``kinoplan simulate``.
 
 Builds the paper's scenario (corner to corner among moving robots), runs the online loop
-with the chosen planner and clock, and writes ``DIR/metrics.json`` (DESIGN.md) plus a
-compact ``DIR/episode.npz`` log. Settings can come from a TOML file with the sections
-``[planner]``, ``[tracker]``, ``[sim]`` and ``[online]``; each maps onto the dataclass of
-the same name, and unknown keys are refused.
+with the chosen planner and clock, and writes ``DIR/metrics.json`` (its keys:
+:class:`kinoplan.online.loop.EpisodeResult`) plus a compact ``DIR/episode.npz`` log.
+Settings can come from a TOML file with the sections ``[planner]``, ``[tracker]``,
+``[sim]`` and ``[online]``; each maps onto the dataclass of the same name, and unknown
+keys are refused.
 """
 
 from __future__ import annotations
@@ -125,6 +126,7 @@ def start_live(recording: dict | None, *, clock: str, robot_radius: float = 0.25
     """
     if not recording or not recording.get("live"):
         return None
+    # Lazy import: the recorder (foxglove extra) loads only when recording.
     from ..recording import Recorder, TickStream
 
     rec = Recorder(
@@ -149,6 +151,7 @@ def record_outputs(result: EpisodeResult, recording: dict, episode_wall_s: float
     """
     path = recording.get("path")
     if live is None:
+        # Lazy import: the recorder (foxglove extra) loads only when recording.
         from ..recording import record_episode
 
         summary = record_episode(result, path, start_ns=None)
@@ -180,6 +183,7 @@ class _Progress:
         self._total = max(1, round(total * 10))
         self._done = 0
         try:
+            # Lazy import: optional extra (plots): progress bars.
             from tqdm import tqdm
         except ImportError:  # pragma: no cover - tqdm comes with the plots extra
             self._bar = None

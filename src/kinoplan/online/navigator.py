@@ -47,6 +47,7 @@ from .._validation import as_array, describe, finite_float
 from ..dynamics.rotation import rotation_profile
 from ..errors import InvalidInputError
 from ..limits import RobotLimits
+from ..status import ReplyStatus, Retry, reply_label
 from ..tracking.pi_tracker import PITracker
 from ..tracking.reference import ConstantHeading, PoseReference, wrap_angle
 from ..trajectory import Trajectory
@@ -56,6 +57,7 @@ from ..world.world import World
 from . import safety
 from .config import OnlineConfig
 from .observation import ObstacleTracker
+from .planners import make_planner
 from .prediction import inflate, observed_world, pursuer_worlds
 from .protocol import Planner, PlanReply, PlanRequest
 from .safety import Action
@@ -103,9 +105,11 @@ class PlanRecord:
     ----------
     t_snapshot, t_effect : float
         The observation it planned from, and when its result takes over.
-    status : str
-        The planner's status (``"SOLVED"``, ``"NO_SOLUTION"``, ``"INVALID_START"``, ...),
-        or a worker status (``"WORKER_DIED"``, ``"WORKER_HUNG"``).
+    status : ReplyStatus
+        The planner's status (``SOLVED``, ``APPROXIMATE``, ``NO_SOLUTION``,
+        ``INVALID_START``, ...), or a worker status (``WORKER_DIED``, ``WORKER_HUNG``); a
+        ``str`` enum, so ``status == "SOLVED"`` holds. :attr:`label` adds the retry and
+        the exception (``"BARE:SOLVED"``, ``"EXCEPTION:RuntimeError"``).
     compute_ms : float
         Planner time (wall clock: request to reply).
     action : Action
@@ -121,11 +125,15 @@ class PlanRecord:
         The planner's tree when it keeps one (``keep_tree``).
     applied_at : float or None
         When it took effect.
+    retry : Retry or None
+        Which of the runtime's retries produced the plan, if one did.
+    error : str or None
+        With ``EXCEPTION``: the type name of what the planner raised.
     """
 
     t_snapshot: float
     t_effect: float
-    status: str
+    status: ReplyStatus
     compute_ms: float
     action: Action
     reason: str
@@ -134,6 +142,13 @@ class PlanRecord:
     pursuers: np.ndarray
     tree: Any = None
     applied_at: float | None = None
+    retry: Retry | None = None
+    error: str | None = None
+
+    @property
+    def label(self) -> str:
+        """The status as ``metrics.json`` counts it (``"SOLVED"``, ``"BARE:SOLVED"``, ...)."""
+        return reply_label(self.status, retry=self.retry, error=self.error)
 
 
 @dataclass
@@ -395,8 +410,6 @@ class Navigator:
 
     def _make_planner(self, planner, rng, keep_tree: bool):
         if isinstance(planner, str):
-            from .planners import make_planner
-
             kwargs = {"keep_tree": True} if keep_tree and planner in ("kinoplan", "static-replan") else {}
             planner = make_planner(planner, self.config.planner, rng, **kwargs)
         elif not callable(planner):
@@ -404,6 +417,7 @@ class Navigator:
         return Retrying(planner, self.config)
 
     def _start_worker(self) -> None:
+        # Lazy import: multiprocessing and the worker (~25 ms of import) load only on the wall clock.
         from .worker import PlannerWorker, ThreadWorker
 
         if self.config.planner_process:
@@ -732,7 +746,7 @@ class Navigator:
         self._latencies.append(t - flight.t_snapshot)
         if len(self._latencies) > 200:
             del self._latencies[:100]
-        if reply.status in ("WORKER_DIED", "WORKER_HUNG"):
+        if reply.status.worker_failed:
             self.counters["worker_restarts"] += 1
         if t - flight.t_effect > self.config.max_late:
             self.counters["late"] += 1
@@ -744,7 +758,7 @@ class Navigator:
         record = PlanRecord(
             t_snapshot=flight.t_snapshot,
             t_effect=flight.t_effect,
-            status=str(reply.status),
+            status=reply.status,
             compute_ms=float(reply.compute_ms),
             action=action,
             reason=flight.reason,
@@ -752,6 +766,8 @@ class Navigator:
             obstacles=flight.obstacles,
             pursuers=flight.pursuers,
             tree=reply.tree,
+            retry=reply.retry,
+            error=reply.error,
         )
         self.last_plan = record
         self.plans.append(record)
@@ -851,7 +867,7 @@ class Navigator:
             return
         self.counters["emergencies"] += 1
         flight = _InFlight(t, t, "emergency", start, None, self._rows.copy(), self._pursuers.copy(), world_bare)
-        record = self._record(flight, PlanReply(False, "EMERGENCY", None, 0.0), action, traj.shifted(t))
+        record = self._record(flight, PlanReply(False, ReplyStatus.EMERGENCY, None, 0.0), action, traj.shifted(t))
         self._pending = None
         self._adopt(_Pending(record, t), t)
 
@@ -900,8 +916,9 @@ class Retrying:
        deeper.
 
     A back end that raises or returns something other than a ``PlanReply`` yields an
-    unsolved reply (``EXCEPTION:<type>``, ``BAD_REPLY``): a planner bug never stops the
-    robot. Every attempt's compute time is charged.
+    unsolved reply (``EXCEPTION`` with the type as ``error``, ``BAD_REPLY``): a planner
+    bug never stops the robot. A reply solved by retry 2 or 4 says so in ``retry``
+    (``BARE``, ``ESCAPE``). Every attempt's compute time is charged.
     """
 
     def __init__(self, planner: Planner, config: OnlineConfig):
@@ -920,13 +937,17 @@ class Retrying:
         except Exception as exc:
             return PlanReply(
                 solved=False,
-                status=f"EXCEPTION:{type(exc).__name__}",
+                status=ReplyStatus.EXCEPTION,
                 trajectory=None,
                 compute_ms=(time.perf_counter() - tick) * 1e3,
+                error=type(exc).__name__,
             )
         if not isinstance(reply, PlanReply):
             return PlanReply(
-                solved=False, status="BAD_REPLY", trajectory=None, compute_ms=(time.perf_counter() - tick) * 1e3
+                solved=False,
+                status=ReplyStatus.BAD_REPLY,
+                trajectory=None,
+                compute_ms=(time.perf_counter() - tick) * 1e3,
             )
         return reply
 
@@ -934,24 +955,27 @@ class Retrying:
         cfg = self.config
         bare = request.bare_world
         reply = self._ask(request)
-        if not reply.solved and reply.status == "NO_SOLUTION" and cfg.retry_effort != 1.0:
+        if not reply.solved and reply.status is ReplyStatus.NO_SOLUTION and cfg.retry_effort != 1.0:
             again = self._ask(replace(request, effort=cfg.retry_effort))
             reply = replace(again, compute_ms=again.compute_ms + reply.compute_ms)
         if bare is None:
             return reply
-        if not reply.solved and reply.status == "NO_SOLUTION" and cfg.evasion and request.world is not bare:
+        if not reply.solved and reply.status is ReplyStatus.NO_SOLUTION and cfg.evasion and request.world is not bare:
             again = self._ask(replace(request, world=inflate(bare, 0.5 * cfg.safety_margin, 0.0, 0.0)))
             if again.solved:
-                reply = replace(again, status=f"BARE:{again.status}", compute_ms=again.compute_ms + reply.compute_ms)
-        if not reply.solved and reply.status in ("INVALID_START", "INVALID_GOAL"):
+                reply = replace(again, retry=Retry.BARE, compute_ms=again.compute_ms + reply.compute_ms)
+        if not reply.solved and reply.status.invalid:
             again = self._ask(replace(request, world=bare))
             reply = replace(again, compute_ms=again.compute_ms + reply.compute_ms)
-        if not reply.solved and reply.status == "INVALID_START":
+        if not reply.solved and reply.status is ReplyStatus.INVALID_START:
             escape = _escape_world(bare, request.start, request.start_time)
             if escape is not None:
                 again = self._ask(replace(request, world=escape))
-                status = f"ESCAPE:{again.status}" if again.solved else reply.status
-                reply = replace(again, status=status, compute_ms=again.compute_ms + reply.compute_ms)
+                if again.solved:
+                    reply = replace(again, retry=Retry.ESCAPE, compute_ms=again.compute_ms + reply.compute_ms)
+                else:  # still the start's status: the escape attempt only adds its time
+                    spent = again.compute_ms + reply.compute_ms
+                    reply = replace(again, status=reply.status, error=reply.error, compute_ms=spent)
         return reply
 
 
@@ -966,11 +990,11 @@ class _RehearsalPlanner:
     def __call__(self, request: PlanRequest) -> PlanReply:
         self.calls += 1
         if self.calls % 3 == 0:
-            return PlanReply(solved=False, status="NO_SOLUTION", trajectory=None, compute_ms=0.0)
+            return PlanReply(solved=False, status=ReplyStatus.NO_SOLUTION, trajectory=None, compute_ms=0.0)
         start, goal = request.start, request.goal
         t0 = request.start_time
         traj = Trajectory.from_states(np.stack([start, goal]), np.array([t0, t0 + 2.0]))
-        return PlanReply(solved=True, status="SOLVED", trajectory=traj, compute_ms=0.0)
+        return PlanReply(solved=True, status=ReplyStatus.SOLVED, trajectory=traj, compute_ms=0.0)
 
 
 def _warm_control(nav: Navigator, ticks: int = 40) -> None:

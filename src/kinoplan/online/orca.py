@@ -30,6 +30,7 @@ __all__ = ["OrcaController", "orca_available"]
 
 def orca_available() -> bool:
     try:
+        # Lazy import: optional extra (orca).
         import pyrvo  # noqa: F401
     except ImportError:
         return False
@@ -73,6 +74,7 @@ class OrcaController:
         heading_gain: float = 3.0,
     ):
         try:
+            # Lazy import: optional extra (orca).
             import pyrvo
         except ImportError:  # pragma: no cover - depends on the install
             raise InvalidInputError(
@@ -101,6 +103,8 @@ class OrcaController:
 
     def preferred_velocity(self, position: np.ndarray) -> np.ndarray:
         """Straight at the goal at top speed, slowing so it can stop there (v² = 2 a d)."""
+        if self._goal is None:
+            raise InvalidInputError("goal: expected set_goal() before preferred_velocity(), got no goal")
         to = self._goal[:2] - position
         d = float(np.hypot(*to))
         if d < 1e-9:

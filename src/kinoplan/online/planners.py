@@ -16,15 +16,19 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 
 import numpy as np
 
 from ..dynamics.double_integrator import DoubleIntegrator
+from ..errors import InvalidInputError
 from ..planning.config import PlannerConfig
+from ..status import ReplyStatus
 from ..trajectory import Trajectory
 from ..world.obstacles import MovingCircle
 from ..world.world import World
 from .protocol import Planner, PlanReply, PlanRequest
+from .sampling import SamplingPlanner
 
 __all__ = [
     "PLANNERS",
@@ -54,13 +58,15 @@ class KinoplanPlanner:
     def warmup(self) -> None:
         """Load (or compile) the planner's compiled kernels now, not in the first cycle:
         loading holds the GIL for ~0.2 s (~10 s to compile on a cold cache)."""
+        # Lazy import: the planner and its compiled loop (~80 ms of import) load with the first plan.
         from ..planning.rrt_star import plan
 
-        world = World(obstacles=[MovingCircle(position=(0.0, 0.0), velocity=(0.5, 0.0), radius=0.5)])
+        world = World(obstacles=(MovingCircle(position=(0.0, 0.0), velocity=(0.5, 0.0), radius=0.5),))
         for start in ([-2.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]):  # a solved and an invalid start
             plan(world, start, [2.0, 0.5, 0.0, 0.0], config=self.config, rng=0)
 
     def __call__(self, request: PlanRequest) -> PlanReply:
+        # Lazy import: the planner and its compiled loop (~80 ms of import) load with the first plan.
         from ..planning.rrt_star import plan
         from ..planning.termination import Termination
 
@@ -89,7 +95,7 @@ class KinoplanPlanner:
         ms = (time.perf_counter() - t) * 1e3
         return PlanReply(
             solved=bool(result),
-            status=result.status.name,
+            status=ReplyStatus.of(result.status),
             trajectory=result.trajectory if result else None,
             compute_ms=ms,
             cost=float(result.cost) if result else float("nan"),
@@ -126,27 +132,21 @@ class DirectPlanner:
         if traj.duration == 0.0:
             traj = Trajectory.hold(request.goal, t0=request.start_time)
         ms = (time.perf_counter() - t) * 1e3
-        return PlanReply(solved=True, status="SOLVED", trajectory=traj, compute_ms=ms, cost=traj.cost(self.model.r))
+        return PlanReply(
+            solved=True, status=ReplyStatus.SOLVED, trajectory=traj, compute_ms=ms, cost=traj.cost(self.model.r)
+        )
 
 
-def _sampling(config=None, rng=None):
-    from .sampling import SamplingPlanner
-
-    return SamplingPlanner(config, rng)
-
-
-PLANNERS = {
+PLANNERS: dict[str, Callable[..., Planner]] = {
     "kinoplan": KinoplanPlanner,
     "static-replan": StaticReplanPlanner,
     "direct": DirectPlanner,
-    "sampling": _sampling,
+    "sampling": SamplingPlanner,
 }
 
 
 def make_planner(name: str, config: PlannerConfig | None = None, rng=None, **kwargs) -> Planner:
     """A planner back end by name (``kinoplan``, ``static-replan``, ``direct``, ``sampling``)."""
-    from ..errors import InvalidInputError
-
     try:
         factory = PLANNERS[name]
     except KeyError:

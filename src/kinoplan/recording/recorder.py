@@ -48,6 +48,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..world.field import Field
 from . import _wire as w
 
 __all__ = ["CHANNELS", "Recorder", "RecordingSummary", "TickStream", "record_episode"]
@@ -103,6 +104,7 @@ _EDGE_SAMPLES = 3
 
 def _foxglove():
     try:
+        # Lazy import: optional extra (foxglove), imported when a recording starts.
         import foxglove
         import foxglove.channels
         import foxglove.messages
@@ -317,7 +319,7 @@ class Recorder:
         if compression not in ("zstd", "lz4", None):
             raise InvalidInputError(f"compression: expected 'zstd', 'lz4' or None, got {compression!r}")
         fox = _foxglove()
-        import foxglove.mcap as fmcap
+        import foxglove.mcap as fmcap  # optional extra (foxglove), like _foxglove()
 
         self.robot_radius = float(robot_radius)
         self.start_ns = time.time_ns() if start_ns is None else int(start_ns)
@@ -815,8 +817,6 @@ class TickStream:
 
     def __call__(self, tick) -> None:
         if self._wall0 is None:
-            from ..world.field import Field
-
             self._wall0, self._t0 = time.perf_counter(), float(tick.t)
             self.recorder.field(self.field or Field.msl(), goal=self.goal, t=tick.t)
         self._pending.append(tick)
@@ -884,8 +884,6 @@ def record_episode(
         ``wall_s`` is the recorder's own time (encoding, logging, closing the file); with
         ``realtime`` or ``linger`` the waits are not counted.
     """
-    from ..world.field import Field
-
     field = field or Field.msl()
     robot_radius = float(getattr(result, "robot_radius", 0.25))
     opening = Recorder._clock()
@@ -930,7 +928,8 @@ def _obstacle_rows(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def _cycle(p) -> _Cycle:
     t = float(p.t_snapshot)
     t_effect = t if p.t_effect is None else float(p.t_effect)
-    return _Cycle(t, p.status, p.action, p.compute_ms, t_effect, p.trajectory, p.obstacles, p.tree)
+    status = getattr(p, "label", p.status)  # a PlanRecord's text with its retry / exception
+    return _Cycle(t, status, p.action, p.compute_ms, t_effect, p.trajectory, p.obstacles, p.tree)
 
 
 def _replay(rec: Recorder, result, field, realtime: bool) -> None:
