@@ -210,8 +210,10 @@ MAX_TIME = 1e9
 
 
 def _bounded(values: np.ndarray, limit: float, name: str, what: str) -> None:
-    if values.size and float(np.max(np.abs(values))) > limit:
-        raise InvalidInputError(f"{name}: expected {what} within ±{limit:g}, got {float(np.max(np.abs(values))):.6g}")
+    if values.size:
+        peak = max(map(abs, values.ravel().tolist()))  # finite already (as_array)
+        if peak > limit:
+            raise InvalidInputError(f"{name}: expected {what} within ±{limit:g}, got {peak:.6g}")
 
 
 def _ids(obstacle_ids, k: int) -> list[int]:

@@ -14,7 +14,7 @@ runtime predicts it with :func:`kinoplan.online.prediction.pursuit_path` instead
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -30,7 +30,7 @@ class _Track:
     pursuit: float = 0.0  # exponential average of the pursuit indicator, in [0, 1]
     seen: int = 1
     t_score: float | None = None
-    accel: np.ndarray = field(default_factory=lambda: np.zeros(2))  # smoothed dv/dt [m/s²]
+    accel: tuple[float, float] = (0.0, 0.0)  # smoothed dv/dt [m/s²]
     top_speed: float = 0.0  # the fastest it has been seen to move [m/s]
 
 
@@ -84,7 +84,7 @@ class ObstacleTracker:
     def reset(self) -> None:
         self._tracks.clear()
 
-    def _filter(self, tr: _Track, t: float, z: np.ndarray) -> None:
+    def _filter(self, tr: _Track, t: float, z) -> None:
         dt = t - tr.t
         F = np.array([[1.0, dt], [0.0, 1.0]])
         Q = self.q * np.array([[dt**3 / 3.0, dt**2 / 2.0], [dt**2 / 2.0, dt]])
@@ -120,44 +120,55 @@ class ObstacleTracker:
             ``x, y, vx, vy, radius`` per observed obstacle, in the order given.
         """
         rows = np.empty((len(ids), 5))
+        # Plain floats per obstacle (numpy's per-call cost on 2-vectors was most of this).
+        pos, rad = np.asarray(positions, dtype=np.float64).tolist(), np.asarray(radii, dtype=np.float64).tolist()
+        vel = None if velocities is None else np.asarray(velocities, dtype=np.float64).tolist()
+        robot = None if robot_xy is None else (float(robot_xy[0]), float(robot_xy[1]))
         for k, oid in enumerate(ids):
             oid = int(oid)
-            z = positions[k]
+            zx, zy = pos[k]
             tr = self._tracks.get(oid)
-            if velocities is not None:
-                x = np.array([z[0], z[1], velocities[k][0], velocities[k][1]], dtype=np.float64)
+            if vel is not None:
+                vx, vy = vel[k]
                 if tr is None:
-                    tr = self._tracks[oid] = _Track(x=x, P=np.zeros((2, 2)), t=t, radius=float(radii[k]))
+                    tr = self._tracks[oid] = _Track(
+                        x=np.array([zx, zy, vx, vy]), P=np.zeros((2, 2)), t=t, radius=rad[k]
+                    )
                 else:
-                    self._fold_accel(tr, tr.x[2:], x[2:], t - tr.t)
-                    tr.x, tr.t, tr.seen = x, t, tr.seen + 1
+                    _, _, ox, oy = tr.x.tolist()
+                    self._fold_accel(tr, ox, oy, vx, vy, t - tr.t)
+                    tr.x, tr.t, tr.seen = np.array([zx, zy, vx, vy]), t, tr.seen + 1
             elif tr is None or t - tr.t > self.forget_after:
                 # A new id: position known, velocity unknown (prior: standing, σ = 2 m/s).
-                x = np.array([z[0], z[1], 0.0, 0.0])
-                tr = self._tracks[oid] = _Track(x=x, P=np.diag([self.r, 4.0]), t=t, radius=float(radii[k]))
+                tr = self._tracks[oid] = _Track(
+                    x=np.array([zx, zy, 0.0, 0.0]), P=np.diag([self.r, 4.0]), t=t, radius=rad[k]
+                )
             elif t > tr.t:
-                v_before, dt = tr.x[2:].copy(), t - tr.t
-                self._filter(tr, t, z)
-                self._fold_accel(tr, v_before, tr.x[2:], dt)
+                _, _, ox, oy = tr.x.tolist()
+                dt = t - tr.t
+                self._filter(tr, t, (zx, zy))
+                self._fold_accel(tr, ox, oy, float(tr.x[2]), float(tr.x[3]), dt)
                 tr.seen += 1
-            tr.radius = float(radii[k])
-            tr.top_speed = max(tr.top_speed, float(np.hypot(tr.x[2], tr.x[3])))
-            rows[k, :4] = tr.x
+            tr.radius = rad[k]
+            x = tr.x.tolist()
+            tr.top_speed = max(tr.top_speed, float(np.hypot(x[2], x[3])))
+            rows[k, :4] = x
             rows[k, 4] = tr.radius
-            if robot_xy is not None:
-                self._score_pursuit(tr, robot_xy, t)
+            if robot is not None:
+                self._score_pursuit(tr, x, robot, t)
         stale = [oid for oid, tr in self._tracks.items() if t - tr.t > self.forget_after]
         for oid in stale:
             del self._tracks[oid]
         return rows
 
-    def _fold_accel(self, tr: _Track, v_old: np.ndarray, v_new: np.ndarray, dt: float) -> None:
-        """Exponential average (time constant ``accel_time``) of the velocity's rate of change."""
+    def _fold_accel(self, tr: _Track, ox: float, oy: float, nx: float, ny: float, dt: float) -> None:
+        """Exponential average (time constant ``accel_time``) of the velocity's rate of
+        change, from ``(ox, oy)`` to ``(nx, ny)`` over ``dt``."""
         if dt <= 0.0:
             return
-        raw = (np.asarray(v_new, dtype=np.float64) - v_old) / dt
         w = 1.0 - math.exp(-dt / self.accel_time)
-        tr.accel = tr.accel + w * (raw - tr.accel)
+        ax, ay = tr.accel
+        tr.accel = (ax + w * ((nx - ox) / dt - ax), ay + w * ((ny - oy) / dt - ay))
 
     def accelerations(self, ids) -> np.ndarray:
         """(K, 2) smoothed accelerations [m/s²] of ``ids`` (zeros for unknown ids)."""
@@ -172,13 +183,13 @@ class ObstacleTracker:
         """(K,) the fastest each of ``ids`` has been seen to move [m/s]."""
         return np.array([getattr(self._tracks.get(int(oid)), "top_speed", 0.0) for oid in ids])
 
-    def _score_pursuit(self, tr: _Track, robot_xy, t: float) -> None:
-        dx, dy = robot_xy[0] - tr.x[0], robot_xy[1] - tr.x[1]
+    def _score_pursuit(self, tr: _Track, x: list, robot: tuple[float, float], t: float) -> None:
+        dx, dy = robot[0] - x[0], robot[1] - x[1]
         dist = math.hypot(dx, dy)
-        speed = math.hypot(tr.x[2], tr.x[3])
+        speed = math.hypot(x[2], x[3])
         indicator = 0.0
         if 1e-9 < dist <= self.pursuit_range and speed > 0.3:
-            cos = (dx * tr.x[2] + dy * tr.x[3]) / (dist * speed)
+            cos = (dx * x[2] + dy * x[3]) / (dist * speed)
             indicator = 1.0 if cos > math.cos(math.radians(20.0)) else 0.0
         # The average's weight follows the time since the last score, whatever the tick rate.
         dt = 1.0 / 60.0 if tr.t_score is None else max(t - tr.t_score, 0.0)
