@@ -1,14 +1,24 @@
 """Executors: every task's result exactly once, on local processes and on a real Dask cluster,
 with workers that die mid-task."""
 
+import math
 import operator
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from kinoplan import InvalidInputError
-from kinoplan.experiments.executors import DaskExecutor, LocalExecutor, TaskError, WorkerLostError, make_executor
+from kinoplan.experiments.executors import (
+    MAX_CHUNK,
+    DaskExecutor,
+    LocalExecutor,
+    TaskError,
+    WorkerLostError,
+    guided_chunks,
+    make_executor,
+)
 
 
 def _die_once(marker: str, x: int) -> int:
@@ -73,6 +83,24 @@ def test_local_refuses_a_bad_worker_count():
     assert isinstance(make_executor(None, workers=1), LocalExecutor)
 
 
+@pytest.mark.parametrize(("n", "workers"), [(1, 1), (9, 2), (16, 2), (48, 2), (1000, 2), (1000, 7)])
+def test_guided_chunks_cover_every_task_and_end_in_single_tasks(n, workers):
+    sizes = guided_chunks(n, workers)
+    assert sum(sizes) == n and all(1 <= s <= MAX_CHUNK for s in sizes)
+    assert sizes == sorted(sizes, reverse=True)  # large first, small last
+    # The tail: once 4 tasks per worker or fewer remain, chunks are single tasks, so no
+    # worker is left running a long chunk while the others have nothing.
+    remaining = n - np.cumsum([0, *sizes[:-1]])
+    assert all(s == 1 for s, r in zip(sizes, remaining, strict=True) if r <= 4 * workers)
+    assert sum(s == 1 for s in sizes) >= min(n, 4 * workers - 1)
+    assert len(sizes) < n / MAX_CHUNK + 4 * workers * (1 + math.log(MAX_CHUNK)) + 1  # few tasks for large maps
+
+
+def test_guided_chunks_replace_fixed_chunks_that_leave_a_long_tail():
+    assert guided_chunks(16, 2) == [2, 2, 2, 2, 1, 1, 1, 1, 1, 1, 1, 1]
+    assert guided_chunks(48, 2)[0] == 6 and guided_chunks(1000, 2)[0] == MAX_CHUNK
+
+
 def test_dask_address_is_checked():
     with pytest.raises(InvalidInputError, match="scheduler: expected an address like 'tcp://HOST:PORT'"):
         DaskExecutor("localhost:8786")
@@ -86,14 +114,15 @@ def test_dask_unreachable_scheduler_is_an_input_error(dask_installed):
 def test_dask_yields_every_task_once(dask_cluster):
     with make_executor(dask_cluster.address) as ex:
         assert isinstance(ex, DaskExecutor) and ex.workers == 2
-        assert ex.chunk_size(9) == 1 and ex.chunk_size(80) == 8  # >= 4 chunks per worker, <= 8 tasks each
+        assert ex.chunk_sizes(9) == guided_chunks(9, 2) and ex.chunk_sizes(80)[0] == MAX_CHUNK
         out = list(ex.map_unordered(operator.pow, [(i, 2) for i in range(9)]))
         with pytest.raises(TaskError, match="ZeroDivisionError"):
             list(ex.map_unordered(operator.truediv, [(1, 0)]))
     assert sorted(i for i, _ in out) == list(range(9))
     assert dict(out) == {i: i * i for i in range(9)}
     with DaskExecutor(dask_cluster.address, chunk_size=4) as ex:
-        chunked = list(ex.map_unordered(operator.pow, [(i, 3) for i in range(10)]))  # chunks of 4, 4, 2
+        assert ex.chunk_sizes(10) == [4, 4, 2]
+        chunked = list(ex.map_unordered(operator.pow, [(i, 3) for i in range(10)]))
         with pytest.raises(TaskError, match=r"tasks 4..7 .*ZeroDivisionError"):
             list(ex.map_unordered(operator.truediv, [(1, 1)] * 5 + [(1, 0)] + [(1, 1)] * 2))
     assert sorted(i for i, _ in chunked) == list(range(10))

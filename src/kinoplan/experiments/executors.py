@@ -24,6 +24,7 @@ raised *by* a task is a bug, not a lost worker: it is raised in the caller at on
 
 from __future__ import annotations
 
+import itertools
 import multiprocessing as mp
 import os
 import signal
@@ -43,6 +44,7 @@ __all__ = [
     "LocalExecutor",
     "TaskError",
     "WorkerLostError",
+    "guided_chunks",
     "make_executor",
     "worker_name",
 ]
@@ -50,10 +52,31 @@ __all__ = [
 #: Runs of one task that may end in a dead worker before the task is given up. Dask's
 #: own default (``distributed.scheduler.allowed-failures``) allows 3 retries, 4 runs.
 MAX_ATTEMPTS = 4
-#: Largest default chunk of tasks per Dask task (see :class:`DaskExecutor`): at ~0.5 s an
+#: Largest default chunk of tasks per Dask task (see :class:`DaskExecutor`): at ~1 s an
 #: episode, 8 of them spread a few ms of scheduling to well under 1 ms each, while a dead
-#: worker loses at most ~4 s of work and the progress bar still moves every few seconds.
+#: worker loses at most ~10 s of work and the progress bar still moves every few seconds.
 MAX_CHUNK = 8
+
+
+def guided_chunks(n_tasks: int, workers: int, max_chunk: int = MAX_CHUNK) -> list[int]:
+    """Chunk sizes that shrink to one task as a map runs out of tasks (guided scheduling).
+
+    Each chunk takes ``ceil(remaining / (4 · workers))`` tasks, clamped to
+    [1, ``max_chunk``]: while many tasks remain, chunks are large and the per-task
+    scheduling cost is spread; the last ``4 · workers`` or so chunks hold one task each,
+    so when the last one starts every other worker is at most one task from idle.
+    Fixed chunks of ``n / (4 · workers)`` leave up to a whole chunk on one worker while
+    the other waits: with 48 episodes on two workers that is 6 episodes, ~10 % of the run.
+
+    >>> guided_chunks(16, 2)
+    [2, 2, 2, 2, 1, 1, 1, 1, 1, 1, 1, 1]
+    """
+    sizes, remaining = [], n_tasks
+    while remaining > 0:
+        size = max(1, min(max_chunk, -(-remaining // (4 * workers))))
+        sizes.append(size)
+        remaining -= size
+    return sizes
 
 
 class WorkerLostError(RuntimeError):
@@ -288,11 +311,11 @@ class DaskExecutor:
     initializer : callable, optional
         Called once on every worker, present and joining later (a Dask worker plugin).
     chunk_size : int, optional
-        Tasks per Dask task. Each Dask task costs a few milliseconds of scheduling and
-        transfer (measured 2-7 ms on a loaded 2-core machine), a lot next to a short
-        episode; chunks of several spread that cost. Default: ``len(tasks) // (4 ·
-        workers)`` clamped to [1, :data:`MAX_CHUNK`], so that every worker still gets
-        at least four chunks to balance the load.
+        Tasks per Dask task, fixed. Each Dask task costs about a millisecond of
+        scheduling and transfer (more on a loaded machine), a lot next to a short task
+        and nothing next to an episode (~1 s). Default: :func:`guided_chunks`, chunks of
+        up to :data:`MAX_CHUNK` tasks while many remain, shrinking to one task each at the
+        end of the map so that no worker idles while another finishes a long chunk.
     timeout : float
         Seconds to wait for the scheduler to answer [s].
 
@@ -352,11 +375,12 @@ class DaskExecutor:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def chunk_size(self, n_tasks: int) -> int:
-        """Tasks per Dask task for a map of ``n_tasks`` tasks."""
+    def chunk_sizes(self, n_tasks: int) -> list[int]:
+        """Tasks per Dask task, in submission order, for a map of ``n_tasks`` tasks."""
         if self._chunk_size is not None:
-            return self._chunk_size
-        return max(1, min(MAX_CHUNK, n_tasks // (4 * self.workers)))
+            full, rest = divmod(n_tasks, self._chunk_size)
+            return [self._chunk_size] * full + ([rest] if rest else [])
+        return guided_chunks(n_tasks, self.workers)
 
     def map_unordered(self, fn: Callable, tasks: Iterable[tuple]) -> Iterator[tuple[int, Any]]:
         from distributed import as_completed
@@ -364,22 +388,26 @@ class DaskExecutor:
         tasks = [tuple(t) for t in tasks]
         if not tasks:
             return
-        size = self.chunk_size(len(tasks))
-        starts = range(0, len(tasks), size)
-        futures = self._client.map(_run_chunk, [fn] * len(starts), [tasks[i : i + size] for i in starts], pure=False)
-        first = {f.key: i for f, i in zip(futures, starts, strict=True)}
+        sizes = self.chunk_sizes(len(tasks))
+        starts = [0, *itertools.accumulate(sizes[:-1])]
+        # The scheduler starts the chunks of one map in submission order, so the small
+        # ones run last.
+        futures = self._client.map(
+            _run_chunk, [fn] * len(sizes), [tasks[i : i + n] for i, n in zip(starts, sizes, strict=True)], pure=False
+        )
+        first = {f.key: (i, n) for f, i, n in zip(futures, starts, sizes, strict=True)}
         try:
             # Whatever has finished since the last look is gathered in one call: one round
             # trip per batch of chunks rather than one per chunk.
             for batch in as_completed(futures, loop=self._client.loop).batches():
                 for f in batch:
                     if f.status != "finished":
-                        self._raise(f, first[f.key], size, tasks)
+                        self._raise(f, *first[f.key], tasks)
                 done = [f for f in batch if f.status == "finished"]
                 for f, values in zip(done, self._client.gather(done), strict=True):
                     f.release()
                     for k, value in enumerate(values):
-                        yield first[f.key] + k, value
+                        yield first[f.key][0] + k, value
         finally:
             for f in futures:
                 f.release()
