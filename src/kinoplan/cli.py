@@ -181,7 +181,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     b.add_argument("--out", type=Path, default=Path("out/bench"))
     b.add_argument("--quick", action="store_true")
-    b.add_argument("--episodes", type=_int_in(1, MAX_EPISODES), default=20, help="per planner (at most 1000)")
+    b.add_argument(
+        "--episodes",
+        type=_int_in(1, MAX_EPISODES),
+        default=20,
+        help="per planner (at most 1000); bench sweep: per timed run",
+    )
     b.add_argument("--seed", type=_seed, default=0)
     b.add_argument("--sim", choices=["kinematic", "mujoco"], default="kinematic", help="simulator for bench online")
     b.add_argument(

@@ -70,7 +70,11 @@ def run(
         from . import bench_sweep
 
         results["sweep"] = bench_sweep.run(
-            out, episodes=6 if quick else 16, trivial=200 if quick else 1000, scheduler=scheduler
+            out,
+            episodes=4 if quick else episodes,
+            rounds=1 if quick else 3,
+            trivial=200 if quick else 1000,
+            scheduler=scheduler,
         )
     if suite in ("all", "online"):
         from . import bench_online

@@ -39,6 +39,7 @@ from .._validation import describe
 from ..errors import InvalidInputError
 
 __all__ = [
+    "LEAN_DASK_CONFIG",
     "DaskExecutor",
     "Executor",
     "LocalExecutor",
@@ -77,6 +78,23 @@ def guided_chunks(n_tasks: int, workers: int, max_chunk: int = MAX_CHUNK) -> lis
         sizes.append(size)
         remaining -= size
     return sizes
+
+
+#: Dask settings for workers that run episodes, beside their defaults in brackets. An
+#: idle Dask worker wakes its event loop every 20 ms (the loop-health tick), samples its
+#: threads' stacks every 10 ms (the statistical profiler) and polls memory and system
+#: use every 0.1-0.5 s; a ``LocalCluster`` does the same in the driver for its scheduler
+#: and nannies. Measured on the 2-core machine: an idle worker 4.8 % of a core and the
+#: driver 5.2 % with the defaults, 0.5 % and 0.7 % with these. With two workers on two
+#: cores every such cycle is taken from an episode. Use them as ``dask.config.set``
+#: values, or for ``dask worker`` / ``dask scheduler`` as environment variables
+#: (``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False``, ...).
+LEAN_DASK_CONFIG = {
+    "distributed.worker.profile.enabled": False,  # [True]
+    "distributed.admin.tick.interval": "1s",  # [20ms]
+    "distributed.admin.system-monitor.interval": "5s",  # [500ms]
+    "distributed.worker.memory.monitor-interval": "1s",  # [100ms]
+}
 
 
 class WorkerLostError(RuntimeError):
