@@ -51,3 +51,29 @@ def test_printed_summary_names_episodes_workers_ratio_and_dispatch(capsys):
     assert "dask: two workers / one = 1.85x [1.85-1.85]" in text
     assert "dask: dispatch overhead 1.100 ms per task (1000 trivial tasks)" in text
     assert "dask / local, two workers: 0.97x" in text
+
+
+def _worker_settings(dask_worker):
+    import dask
+
+    return (
+        dask.config.get("distributed.worker.profile.enabled"),
+        "profile" in dask_worker.periodic_callbacks,
+        dask_worker.periodic_callbacks["tick"].callback_time,
+    )
+
+
+def test_the_benchmarks_local_cluster_reaches_its_workers_lean(dask_installed):
+    from distributed import Client
+
+    from kinoplan.experiments.executors import LEAN_DASK_CONFIG
+
+    cluster = bs.local_cluster(1)
+    try:
+        with Client(cluster, set_as_default=False) as client:
+            assert client.nthreads() and set(client.nthreads().values()) == {1}  # one thread per worker
+            [(enabled, profiling, tick_ms)] = client.run(_worker_settings).values()
+    finally:
+        cluster.close()
+    assert LEAN_DASK_CONFIG["distributed.worker.profile.enabled"] is False
+    assert (enabled, profiling, tick_ms) == (False, False, 1000.0)  # the defaults: True, True, 20 ms

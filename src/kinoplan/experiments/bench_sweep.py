@@ -35,6 +35,7 @@ import json
 import os
 import statistics
 import time
+import warnings
 from pathlib import Path
 
 __all__ = ["local_cluster", "run"]
@@ -75,8 +76,11 @@ def local_cluster(n: int):
 
     from .executors import LEAN_DASK_CONFIG
 
-    # The nannies hand this configuration to the worker processes they start.
-    with dask.config.set(LEAN_DASK_CONFIG):
+    # The nannies hand this configuration to the worker processes they start. Without a
+    # dashboard the scheduler still serves its small HTTP API, on port 8787 or, when a
+    # cluster holds that port already, on a free one: a warning that is no news here.
+    with dask.config.set(LEAN_DASK_CONFIG), warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Port 8787 is already in use", category=UserWarning)
         return LocalCluster(
             n_workers=n,
             threads_per_worker=1,
