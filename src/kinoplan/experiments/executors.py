@@ -325,7 +325,9 @@ class DaskExecutor:
     address : str
         The scheduler, e.g. ``"tcp://10.0.0.5:8786"`` (start one with ``dask scheduler``
         and workers with ``dask worker tcp://10.0.0.5:8786 --nthreads 1``: episodes hold
-        the GIL in their Python glue, so one thread per process uses a core fully).
+        the GIL in their Python glue, so one thread per process uses a core fully; with
+        :data:`LEAN_DASK_CONFIG` in their environment, so that Dask's own upkeep does
+        not take a share of the cores).
     initializer : callable, optional
         Called once on every worker, present and joining later (a Dask worker plugin).
     chunk_size : int, optional
