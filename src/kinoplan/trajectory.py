@@ -61,7 +61,7 @@ def hermite_coeffs(x0: np.ndarray, x1: np.ndarray, tau: np.ndarray) -> np.ndarra
     return out
 
 
-def _poly_eval(c: np.ndarray, s: np.ndarray) -> np.ndarray:
+def _poly_eval(c: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Evaluate position, velocity and acceleration of cubics ``c`` (..., 2, 4) at ``s``."""
     s = s[..., None]
     pos = c[..., 0] + s * (c[..., 1] + s * (c[..., 2] + s * c[..., 3]))
@@ -356,6 +356,7 @@ class Trajectory:
 
     def max_speed(self) -> float:
         """Exact ``max |v(t)|``: per edge at an end or where ``v·u = 0`` (a cubic in s)."""
+        # Lazy import: the exact-speed kernel (~10 ms of import) loads only when asked for.
         from ._edges import edge_max_speed
 
         return float(edge_max_speed(self._coeffs, self.edge_durations()).max())

@@ -23,9 +23,17 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+
+import kinoplan as kp
+from kinoplan._jit import njit
+from kinoplan.planning import _kernels as K
+from kinoplan.trajectory import hermite_coeffs
+from kinoplan.world.collision import PackedWorld, edges_first_contact
 
 __all__ = ["GOAL", "START", "run", "scenario"]
 
@@ -43,14 +51,12 @@ def scenario(seed: int, *, n_obstacles: int = N_OBSTACLES, crossing: int = N_CRO
     ``crossing`` of the obstacles are placed to cross the straight line when the direct
     trajectory passes; the others start uniformly in the area of play.
     """
-    import kinoplan as kp
-
     rng = np.random.default_rng(seed)
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
     model = kp.DoubleIntegrator(r=0.5)
     direct = model.steer(start, goal)
-    obstacles = []
+    obstacles: list[Any] = []
     while len(obstacles) < n_obstacles:
         speed = OBSTACLE_SPEED * math.sqrt(rng.random())
         angle = 2.0 * math.pi * rng.random()
@@ -68,8 +74,6 @@ def scenario(seed: int, *, n_obstacles: int = N_OBSTACLES, crossing: int = N_CRO
 
 
 def _plan(seed: int, config, **kwargs):
-    import kinoplan as kp
-
     world, start, goal = scenario(seed)
     return kp.plan(world, start, goal, config, rng=seed, **kwargs)
 
@@ -101,20 +105,12 @@ def _first_plan_seconds(cold: bool, mode: str = "1") -> float:
 def _edge_check_us(repeats: int = 5) -> dict:
     """Edge-check cost [us per edge] in compiled loops: through the planner's record
     signature, and the collision kernel's positional loop (``edges_first_contact``)."""
-    import time
-
-    import kinoplan as kp
-    from kinoplan._jit import njit
-    from kinoplan.planning import _kernels as K
-    from kinoplan.world.collision import PackedWorld, edges_first_contact
-
     world, _, _ = scenario(0)
     rng = np.random.default_rng(0)
     n = 4000
     x0 = np.column_stack([rng.uniform(-9, 9, n), rng.uniform(-6, 6, n), rng.uniform(-2, 2, (n, 2))])
     x1 = np.column_stack([rng.uniform(-9, 9, n), rng.uniform(-6, 6, n), rng.uniform(-2, 2, (n, 2))])
     tau, _ = kp.DoubleIntegrator(0.5).solve(x0, x1)
-    from kinoplan.trajectory import hermite_coeffs
 
     coeffs = np.ascontiguousarray(hermite_coeffs(x0, x1, tau))
     t_start = rng.uniform(0.0, 3.0, n)
@@ -148,8 +144,6 @@ def _edge_check_us(repeats: int = 5) -> dict:
 
 def _scaling(sizes, runs: int, bar) -> list:
     """Plan time per tree size (p = 0.1, no direct edge), fastest of two for small trees."""
-    import kinoplan as kp
-
     rows = []
     base = kp.PlannerConfig(try_direct=False)
     for n in sizes:
@@ -182,13 +176,13 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
     dict
         Everything written to ``planner.json``.
     """
+    # Lazy import: plotting libraries load only when a figure is drawn.
     import matplotlib
 
     matplotlib.use("Agg")
+    # Lazy import: plotting libraries load only when a figure is drawn.
     import matplotlib.pyplot as plt
     from tqdm import tqdm
-
-    import kinoplan as kp
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -238,7 +232,7 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
             )
         growth[str(p)] = rows
 
-    box = {}
+    box: dict[str, dict[str, list[float]]] = {}
     for p in (0.0, 0.1):
         box[str(p)] = {}
         for n in box_sizes:
@@ -251,7 +245,7 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
 
     # try_direct: the same plans with and without it, in the benchmark scenario (the
     # direct edge is crossed) and in an open variant with no robot placed on the line.
-    effects = {"try_direct": {}, "reuse_previous": {}}
+    effects: dict[str, dict[str, Any]] = {"try_direct": {}, "reuse_previous": {}}
     for crossing in (N_CROSSING, 0):
         for flag in (False, True):
             cfg = dataclasses.replace(kp.PlannerConfig(), try_direct=flag)
@@ -300,7 +294,7 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
             "warm_cache_s": _first_plan_seconds(cold=False),
         }
 
-    data = {
+    data: dict[str, Any] = {
         "scenario": {
             "start": START.tolist(),
             "goal": GOAL.tolist(),
@@ -338,8 +332,8 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
     )
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
-    for ax, (p, title) in zip(axes, [("0.0", "without direct sampling"), ("0.1", "direct sampling, p = 0.1")]):
-        data_p = [[c for c in box[p][str(n)] if math.isfinite(c)] for n in box_sizes]
+    for ax, (key, title) in zip(axes, [("0.0", "without direct sampling"), ("0.1", "direct sampling, p = 0.1")]):
+        data_p = [[c for c in box[key][str(n)] if math.isfinite(c)] for n in box_sizes]
         ax.boxplot(data_p)
         ax.set_xticks(range(1, len(box_sizes) + 1), [str(n) for n in box_sizes])
         ax.set(xlabel="tree size [nodes]", title=f"Solution cost {title}")

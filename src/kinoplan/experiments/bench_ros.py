@@ -21,6 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..ros.master import local_master
+from ..ros.node import bare_ticker_lateness
+
 __all__ = ["run"]
 
 
@@ -35,6 +38,7 @@ def _spawn(args: list[str], env: dict) -> tuple[subprocess.Popen, list[str]]:
     lines: list[str] = []
 
     def read():
+        assert proc.stdout is not None  # stdout=PIPE
         for line in proc.stdout:
             lines.append(line.rstrip("\n"))
 
@@ -53,8 +57,6 @@ def _stop(proc: subprocess.Popen, timeout: float = 20.0) -> None:
 
 
 def _episode(seed: int, env: dict, max_time: float) -> dict:
-    from ..ros.node import bare_ticker_lateness
-
     ns = f"__ns:=/bench{seed}"
     node, node_out = _spawn(["ros", "--seed", str(seed), ns], env)
     sim, sim_out = _spawn(["ros-sim", "--seed", str(seed), "--stop-at-goal", "--max-time", str(max_time), ns], env)
@@ -85,8 +87,6 @@ def _episode(seed: int, env: dict, max_time: float) -> dict:
 
 def run(out_dir: str | Path, *, seeds=(1, 2, 3), max_time: float = 30.0) -> dict:
     """One ROS episode per seed; print node and bare-ticker lateness and their p99 gap."""
-    from ..ros.master import local_master
-
     rows = []
     with tempfile.TemporaryDirectory(prefix="kinoplan-ros-") as home, local_master(home) as env:
         for seed in seeds:

@@ -32,11 +32,16 @@ or on the cluster at ``scheduler`` (its own worker count; no ratio then).
 from __future__ import annotations
 
 import json
+import logging
 import os
 import statistics
 import time
 import warnings
 from pathlib import Path
+from typing import Any
+
+from .executors import LEAN_DASK_CONFIG, DaskExecutor, LocalExecutor
+from .sweep import _warm, run_one
 
 __all__ = ["local_cluster", "run"]
 
@@ -48,7 +53,8 @@ def _trivial(settings: dict, seed: int) -> dict:
 
 def _cpu_seconds(pids) -> float:
     """User + system CPU time of the processes ``pids`` so far [s] (0 for one that is gone)."""
-    import psutil  # a dependency of distributed; without Dask, the local workers' own
+    # Lazy import: psutil comes with the optional dask extra (distributed depends on it).
+    import psutil  # type: ignore[import-untyped]
 
     total = 0.0
     for pid in pids:
@@ -69,12 +75,9 @@ def local_cluster(n: int):
     a 1 s loop-health tick, slower system and memory polling, CPU that two workers on
     two cores would otherwise take from the episodes.
     """
-    import logging
-
+    # Lazy import: optional extra (dask).
     import dask
     from distributed import LocalCluster
-
-    from .executors import LEAN_DASK_CONFIG
 
     # The nannies hand this configuration to the worker processes they start. Without a
     # dashboard the scheduler still serves its small HTTP API, on port 8787 or, when a
@@ -105,8 +108,6 @@ class _Run:
 
     def warm(self, warm_tasks: list) -> None:
         """Run short episodes until every worker has run one; note the worker pids."""
-        from .sweep import run_one
-
         names: set[str] = set()
         for _ in range(5):
             names |= {row["worker"] for _, row in self.executor.map_unordered(run_one, warm_tasks)}
@@ -127,8 +128,6 @@ class _Run:
         return dt, values
 
     def episodes(self, tasks) -> dict:
-        from .sweep import run_one
-
         me = [os.getpid()]
         cpu_w, cpu_d = _cpu_seconds(self.pids), _cpu_seconds(me)
         wall, rows = self.timed(run_one, tasks)
@@ -174,11 +173,6 @@ def run(
     ``episodes`` per timed run, ``rounds`` timed runs per executor (interleaved, see the
     module docstring), ``trivial`` tasks for the dispatch overhead.
     """
-    import logging
-
-    from .executors import DaskExecutor, LocalExecutor
-    from .sweep import _warm
-
     runs: list[_Run] = []
     # The LocalClusters' scheduler and nannies live in this process; their INFO lines
     # (workers starting and closing) would bury the figures.
@@ -192,6 +186,7 @@ def run(
             runs.append(_Run(f"dask {scheduler}", DaskExecutor(scheduler, initializer=_warm)))
         else:
             try:
+                # Lazy import: optional extra (dask).
                 import distributed  # noqa: F401
             except ImportError:
                 print('dask: not installed (pip install "kinoplan[dask]"), skipped')
@@ -202,7 +197,12 @@ def run(
         warm = [({"planner": "kinoplan", "online.max_time": 1.0}, s) for s in range(4)]
         for r in runs:
             r.warm(warm)
-        results: dict = {"episodes": episodes, "rounds": rounds, "trivial_tasks": trivial, "cpu_count": os.cpu_count()}
+        results: dict[str, Any] = {
+            "episodes": episodes,
+            "rounds": rounds,
+            "trivial_tasks": trivial,
+            "cpu_count": os.cpu_count(),
+        }
         dispatch = {}
         for r in runs:
             if r.workers == 1 or (scheduler and r.label != "local"):

@@ -19,9 +19,14 @@ Settings"). Writes into DIR:
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 
+from ..errors import InvalidInputError
+from ..online.config import OnlineConfig
+from ..sim import paper_config
 from .episode import _Progress, episode, episode_goal, record_outputs, start_live, summary_line, write_outputs
+from .simulators import rendered_frames
 
 __all__ = ["run"]
 
@@ -38,21 +43,15 @@ def run(
     frames: bool = False,
     recording: dict | None = None,
 ) -> dict:
+    # Lazy import: plotting libraries load only when a figure is drawn.
     from .. import viz
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    from dataclasses import replace
-
-    from ..online.config import OnlineConfig
 
     if preset not in ("product", "paper"):
-        from ..errors import InvalidInputError
-
         raise InvalidInputError(f"preset: expected 'product' or 'paper', got {preset!r}")
     if frames and sim != "mujoco":
-        from ..errors import InvalidInputError
-
         raise InvalidInputError(f"frames: rendered frames need sim='mujoco', got sim={sim!r}")
     online = OnlineConfig.paper() if preset == "paper" else OnlineConfig()
     sections = {"online": online if max_time is None else replace(online, max_time=max_time)}
@@ -61,7 +60,6 @@ def run(
         f"(seed {seed}, {clock} clock, {preset} settings, {sim})"
     )
     bar = _Progress(40.0 if max_time is None else max_time, "episode")
-    from ..sim import paper_config
 
     live = start_live(recording, clock=clock, robot_radius=paper_config().robot_radius, goal=episode_goal())
     tick = time.perf_counter()
@@ -102,7 +100,6 @@ def run(
         print(f"  {name:<14} {time.perf_counter() - tick:5.1f} s")
     if frames:
         tick = time.perf_counter()
-        from .simulators import rendered_frames
 
         files += rendered_frames(result, out)
         print(f"  frame_*.png    {time.perf_counter() - tick:5.1f} s")

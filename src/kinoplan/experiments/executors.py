@@ -250,6 +250,7 @@ class LocalExecutor:
                 attempts[w.index] += 1
                 w.conn.send((fn, w.index, tasks[w.index]))
 
+        w: _Worker | None
         try:
             for w in self._pool:
                 feed(w)
@@ -363,6 +364,7 @@ class DaskExecutor:
         ):
             raise InvalidInputError(f"chunk_size: expected an integer >= 1 or None, got {describe(chunk_size)}")
         try:
+            # Lazy import: optional extra (dask).
             from distributed import Client
         except ImportError:
             raise InvalidInputError(
@@ -375,6 +377,7 @@ class DaskExecutor:
             raise InvalidInputError(f"scheduler: expected a reachable Dask scheduler, got {address} ({exc})") from None
         self._chunk_size = chunk_size
         if initializer is not None:
+            # Lazy import: optional extra (dask).
             from ._dask import Initializer
 
             name = f"kinoplan-init-{initializer.__module__}.{initializer.__qualname__}"
@@ -403,6 +406,7 @@ class DaskExecutor:
         return guided_chunks(n_tasks, self.workers)
 
     def map_unordered(self, fn: Callable, tasks: Iterable[tuple]) -> Iterator[tuple[int, Any]]:
+        # Lazy import: optional extra (dask).
         from distributed import as_completed
 
         tasks = [tuple(t) for t in tasks]
@@ -434,6 +438,7 @@ class DaskExecutor:
 
     @staticmethod
     def _raise(future, first: int, size: int, tasks: list) -> None:
+        # Lazy import: optional extra (dask).
         from distributed.scheduler import KilledWorker
 
         exc = future.exception()

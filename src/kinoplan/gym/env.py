@@ -102,7 +102,8 @@ class NavigationEnv(gym.Env):
     >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
     """
 
-    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 60}
+    # gymnasium declares metadata an instance attribute; by its convention a class sets it.
+    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 60}  # type: ignore[misc]
 
     def __init__(
         self,
@@ -136,6 +137,7 @@ class NavigationEnv(gym.Env):
         elif not isinstance(config, SimConfig):
             raise InvalidInputError(f"config: expected a SimConfig, got {describe(config)}")
         if sim == "mujoco":
+            # Lazy import: optional extra (mujoco).
             from ..physics import PhysicsConfig, require_mujoco
 
             require_mujoco()
@@ -200,6 +202,7 @@ class NavigationEnv(gym.Env):
 
     def _make_sim(self, start: np.ndarray, goal: np.ndarray, rng: np.random.Generator):
         if self.sim_kind == "mujoco":
+            # Lazy import: optional extra (mujoco).
             from ..physics import MujocoSimulator
 
             return MujocoSimulator(self.config, start, goal[:2], rng, physics=self.physics)

@@ -16,19 +16,24 @@ process, and control lateness is measured at every tick).
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
 from ..errors import InvalidInputError
 from ..limits import RobotLimits
+from ..world.field import Field
 from .config import OnlineConfig
 from .navigator import Navigator, NavStatus, PlanRecord
 from .protocol import Planner
 from .safety import Action
+
+if TYPE_CHECKING:
+    from .orca import OrcaController
 
 __all__ = ["EpisodeResult", "PlanRecord", "TickRecord", "run_episode"]
 
@@ -53,7 +58,18 @@ class TickRecord(NamedTuple):
 
 @dataclass
 class EpisodeResult:
-    """Everything an episode produced: metrics, per-tick log, plan cycles, sim history."""
+    """Everything an episode produced: metrics, per-tick log, plan cycles, sim history.
+
+    ``metrics`` is what ``kinoplan simulate`` writes to ``metrics.json``. Its keys that
+    code outside the repository reads: ``reached_goal`` (bool), ``collisions`` (int:
+    contact events), ``min_clearance`` (m: smallest distance between the robot's and an
+    obstacle's surfaces, negative when they overlapped), ``time_to_goal`` (s or None),
+    ``replans`` (int), ``plan_time_ms`` and ``control_lateness_ms`` (each
+    ``{"median": ..., "p99": ...}``). Counts by outcome: ``plan_statuses`` (by
+    :attr:`PlanRecord.label <kinoplan.online.navigator.PlanRecord.label>`), ``fallbacks``
+    (by :class:`~kinoplan.status.Action` value) and ``nav_statuses`` (by
+    :class:`~kinoplan.NavStatus` name).
+    """
 
     metrics: dict
     t: np.ndarray
@@ -138,10 +154,11 @@ def run_episode(
             f"of f_control, got {config.f_control:g} Hz"
         )
     snap = sim.snapshot()
-    from ..world.field import Field
 
     field_ = Field(length=float(snap.field_length), width=float(snap.field_width))
+    nav: Navigator | OrcaController
     if planner == "orca":
+        # Lazy import: the ORCA baseline loads only when asked for.
         from .orca import OrcaController
 
         nav = OrcaController(
@@ -161,7 +178,7 @@ def run_episode(
             planner="kinoplan" if planner is None else planner,
             keep_tree=keep_tree,
         )
-    runner = _Runner(sim, nav, config, goal_pose, substeps, progress, log)
+    runner = _Runner(sim, nav, config, goal_pose, substeps, progress, log)  # either controller face
     runner.on_tick = on_tick
     try:
         return runner.run()
@@ -170,7 +187,9 @@ def run_episode(
 
 
 class _Runner:
-    def __init__(self, sim, nav: Navigator, config: OnlineConfig, goal_pose, substeps: int, progress, log: bool):
+    def __init__(
+        self, sim, nav: Navigator | OrcaController, config: OnlineConfig, goal_pose, substeps: int, progress, log: bool
+    ):
         self.sim, self.nav, self.config, self.goal_pose = sim, nav, config, goal_pose
         self.substeps, self.progress, self.keep_log = substeps, progress, log
         self.dt = config.control_dt
@@ -247,7 +266,7 @@ class _Runner:
         # Give the worker its start-up (it loads compiled kernels) before the clock runs,
         # as a robot would be switched on before kick-off; bounded, never required.
         end = time.monotonic() + 30.0
-        while not self.nav.worker_ready and time.monotonic() < end:
+        while not getattr(self.nav, "worker_ready", True) and time.monotonic() < end:  # ORCA has no worker
             time.sleep(0.01)
         previous_switch = _set_switch_interval(0.0005)
         try:
@@ -270,12 +289,12 @@ class _Runner:
 
     def result(self) -> EpisodeResult:
         sim, nav = self.sim, self.nav
-        rows = list(zip(*self.log)) if self.log else [[] for _ in range(6)]
+        rows: list[Any] = list(zip(*self.log)) if self.log else [[] for _ in range(6)]
         arr = [np.asarray(r, dtype=np.float64) for r in rows]
         compute = [p.compute_ms for p in self.plans if p.reason != "emergency"]
         statuses: dict[str, int] = {}
         for p in self.plans:
-            statuses[p.status] = statuses.get(p.status, 0) + 1
+            statuses[p.label] = statuses.get(p.label, 0) + 1
         lateness = np.asarray(self.lateness) if self.nav.clock == "wall" else np.zeros(len(self.track_err))
         err = np.asarray(self.track_err)
         metrics = {
@@ -326,8 +345,6 @@ class _Runner:
 
 def _set_switch_interval(value: float) -> float:
     """Shorter GIL hand-over while the wall-clock loop runs."""
-    import sys
-
     old = sys.getswitchinterval()
     sys.setswitchinterval(value)
     return old

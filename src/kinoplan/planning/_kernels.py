@@ -45,13 +45,19 @@ across ``Δp`` (``D = |Δp|``, ``b = max(0, v̄·Δp/D)``, ``p = |v̄ × Δp|/D`
           + 2\sqrt{(1 - w)\, r\, (|\Delta v|^2 + 12 p^2)} \right]
 
 It is exact for rest-to-rest moves and within ~6 % of ``c*`` for the median pair of
-sampled states. The vectorised pass (:func:`lower_bounds`) costs ~10 ns per node for
-both directions, against ~100 ns per exact quartic solve (``solve_pair``); at 1000 nodes
-it leaves ~50 exact solves per neighbour query instead of 1000.
+sampled states. The vectorised pass (:func:`lower_bounds`) costs ~9 ns per node for
+both directions (of the two, one has ``b = 0``, whose terms need no division), against
+~150 ns per exact quartic solve (``solve_pair``); at 1000 nodes it leaves ~50 exact
+solves per neighbour query instead of 1000.
 
-Neighbour queries visit nodes in (nearly) rising order of this bound, by a counting sort
-into buckets scaled by the previous query's ``k``-th cost, so they stop soon after the
-``k`` nearest are found.
+Neighbour queries visit the nodes whose bound is below a cut (from the previous query's
+``k``-th cost) in (nearly) rising order of the bound, by a counting sort into buckets,
+so they stop soon after the ``k`` nearest are found.
+
+Large trees (:data:`INDEX_MIN_NODES`) answer the same queries through an
+:class:`Index`: blocks of nearby states whose boxes get a bound of their own
+(:func:`box_bound`, :func:`block_bounds`) from ``c*`` as a minimum over the duration
+``τ``, so only the blocks near the query in cost are opened. Both ways are exact.
 """
 
 from __future__ import annotations
@@ -90,20 +96,59 @@ REJECTED = 8  # samples with no free parent
 GOAL_SAMPLES = 9  # goal samples drawn
 FIRST_SOLUTION = 10  # iteration at which the goal was first reached (-1: not yet)
 LIMIT_FITTED = 11  # candidate edges stretched to fit the hard limits
-N_COUNTERS = 12
+INDEX_BOXES = 12  # blocks whose full box bound an indexed query computed
+INDEX_STATES = 13  # states whose bound an indexed query computed
+N_COUNTERS = 14
 
 # fp (float parameters)
 FP_R = 0
 FP_MAX_SPEED = 1
 FP_MAX_ACCEL = 2
 FP_K_FACTOR = 3
-N_FP = 4
+FP_INDEX_FROM = 4  # trees above this many nodes use the Index (the driver's INDEX_MIN_NODES)
+N_FP = 5
 
 # return codes of grow()
 CHUNK_DONE = 0
 TREE_FULL = 1
 NEED_SAMPLES = 2
 NEED_SPACE = 3
+
+#: Trees of more than this many nodes answer neighbour queries through the
+#: :class:`Index` (:func:`nearest_indexed`); smaller ones by the linear bound pass
+#: (:func:`lower_bounds`, :func:`nearest`), which is as fast or faster there (measured on
+#: the planner benchmark: per query about equal at 10 000 nodes; a 30 000-node plan 6 %
+#: faster with the index, 9.1 s against 9.7 s of CPU on a loaded machine). Both are exact,
+#: so the switch changes no plan. The driver passes it in ``fp[FP_INDEX_FROM]``.
+INDEX_MIN_NODES = 8192
+
+#: States per block of the :class:`Index` [-]: small blocks have tight boxes, large ones
+#: make the coarse pass over all blocks (:func:`block_bounds`) short.
+INDEX_BLOCK = 16
+
+#: The index is rebuilt when more than this fraction of the nodes [-] (and more than
+#: INDEX_PENDING_MIN) are pending, i.e. added since the last build and bounded one by one
+#: in every query: a rebuild costs O(n log n), so each node pays O(log n) for it.
+INDEX_PENDING = 1.0 / 16.0
+INDEX_PENDING_MIN = 64
+
+#: Weight [m per m/s] of a velocity spread against a position spread when a k-d split
+#: picks its axis, times ``sqrt(r)``: ``2 sqrt(r) |Δv|`` is the velocity term of the bound.
+VEL_SPLIT_WEIGHT = 2.0
+
+#: Edges of the duration intervals of :func:`box_bound` [s]: 0, then TAU_FIRST growing by
+#: TAU_RATIO, N_TAU intervals (the last ends at ~61 s; longer edges cost more than that).
+#: A ratio near 1 gives a tighter bound and more intervals to evaluate; 1.2 leaves ~4 %
+#: of the states of a 10 000-node tree in leaves that a query must open.
+TAU_FIRST = 0.05
+TAU_RATIO = 1.2
+N_TAU = 40
+#: Fine intervals per coarse one: far boxes are rejected on the coarse intervals alone.
+TAU_GROUP = 4
+#: Interval edges [s] of the pass over all blocks (:func:`block_bounds`): few and wide,
+#: so that it is cheap; past the last edge the bound is that edge (the k-th neighbour's
+#: cost is ~3-6 in a tree of thousands of nodes, so that rarely binds).
+TAU_COARSE = (0.0, 0.05, 0.1, 0.2, 0.4, 0.8, 1.6, 3.2, 6.4, 12.8)
 
 #: Cap on ``k``, the neighbours per query: the sizes of the candidate lists in
 #: :class:`Scratch` (at ``neighbor_factor = 4`` it binds only past 9 million nodes).
@@ -113,11 +158,15 @@ MAX_NEIGHBORS = 64
 #: every edge has positive cost and rewiring can never close a cycle.
 MIN_EDGE_DURATION = 1e-9
 
-#: Buckets of the neighbour search (see :func:`nearest`) and their width as a fraction
-#: of the previous query's ``k``-th cost: fine enough that the walk is nearly in sorted
-#: order of the bound, coarse enough that the last bucket (4x the guess) is rarely reached.
-N_BUCKETS = 64
-BUCKETS_PER_GUESS = 16.0
+#: The linear neighbour search (:func:`nearest`) first takes the nodes whose bound is
+#: below GUESS_MARGIN times the previous query's ``k``-th cost [-] (the k-th cost drifts
+#: slowly, so the cut rarely proves too low; then the rest are tried as well), and sorts
+#: them into N_BUCKETS buckets of the bound, so that they are solved nearly in rising order.
+GUESS_MARGIN = 1.25
+N_BUCKETS = 32
+#: Rounds of the linear search, the cut doubling each time, before the rest are tried
+#: unordered (after 6 rounds the cut is 40 times the guess).
+GUESS_ROUNDS = 6
 
 #: Added to denominators of the branch-free bound pass: at ``D = 0`` it turns ``0 / 0``
 #: into 0 (a valid, smaller bound) in compiled and plain Python alike.
@@ -152,6 +201,7 @@ class Scratch(NamedTuple):
     lb: np.ndarray  # float64 (cap,) bounds on c*(node, x)
     lb2: np.ndarray  # float64 (cap,) bounds on c*(x, node)
     order: np.ndarray  # int64 (cap,) bucket order
+    cand: np.ndarray  # int64 (cap,) candidates below the cut (nearest)
     bucket: np.ndarray  # int64 (N_BUCKETS + 2,) bucket starts
 
 
@@ -180,7 +230,62 @@ def new_scratch(cap: int) -> Scratch:
         lb=np.empty(cap),
         lb2=np.empty(cap),
         order=np.empty(cap, dtype=np.int64),
+        cand=np.empty(cap, dtype=np.int64),
         bucket=np.empty(N_BUCKETS + 2, dtype=np.int64),
+    )
+
+
+class Index(NamedTuple):
+    """Blocks of nearby node states for exact k-nearest queries in the cost metric that
+    open only the blocks near the query (:func:`nearest_indexed`).
+
+    A k-d partition (:func:`index_build`) of slots ``0 .. n_indexed - 1`` into blocks of
+    at most :data:`INDEX_BLOCK` states: block ``b`` holds positions ``blo[b] ..
+    blo[b + 1] - 1`` of ``perm`` (tree slots), whose states ``pxt`` (4, cap) stores in
+    that order, so a block is a contiguous run for the vectorised bound pass.
+    ``bbox`` (8, blocks) holds each block's box (``min x, y, vx, vy, max x, y, vx, vy``)
+    as a structure of arrays, so the coarse pass over all boxes vectorises too, and
+    ``bkey``, ``bkey2`` its coarse bounds for the two query directions (on the interval
+    edges ``coarse``). Nodes never move
+    and a new one takes the next slot, so the nodes added since the last build (the
+    *pending* ones) are slots ``n_indexed ..``, bounded as one more block; the index is
+    rebuilt when they exceed :data:`INDEX_PENDING` of the tree. ``meta`` holds
+    ``n_indexed`` and the number of blocks; ``heap_key``, ``heap_item`` are the
+    best-first queue; ``tau`` (N_TAU + 1,) the interval edges of :func:`box_bound`.
+    """
+
+    perm: np.ndarray
+    pxt: np.ndarray
+    blo: np.ndarray
+    bbox: np.ndarray
+    bkey: np.ndarray
+    bkey2: np.ndarray
+    meta: np.ndarray
+    heap_key: np.ndarray
+    heap_item: np.ndarray
+    tau: np.ndarray
+    coarse: np.ndarray
+
+
+def new_index(cap: int) -> Index:
+    """An empty index for a tree of ``cap`` slots (built by the kernels once needed)."""
+    tau = np.empty(N_TAU + 1)
+    tau[0] = 0.0
+    tau[1:] = TAU_FIRST * TAU_RATIO ** np.arange(N_TAU)
+    nb = 2 * (cap // INDEX_BLOCK) + 2  # median splits leave every block over half full
+    q = nb + cap + 8  # the queue: blocks (twice, coarse then fine) and states
+    return Index(
+        perm=np.zeros(cap, dtype=np.int64),
+        pxt=np.zeros((4, cap)),
+        blo=np.zeros(nb + 1, dtype=np.int64),
+        bbox=np.zeros((8, nb)),
+        bkey=np.zeros(nb),
+        bkey2=np.zeros(nb),
+        meta=np.zeros(2, dtype=np.int64),
+        heap_key=np.empty(q + nb),
+        heap_item=np.empty(q + nb, dtype=np.int64),
+        tau=tau,
+        coarse=np.array(TAU_COARSE),
     )
 
 
@@ -266,7 +371,13 @@ def _insert_sorted(keys, idx, taus, count, k, key, i, tau):
 @njit
 def lower_bounds(xt, n, x, sqrt_r, a_coef, lb_to, lb_from):
     """:func:`cost_lower_bound` from every node to ``x`` (``lb_to``) and from ``x`` to every
-    node (``lb_from``), slots ``0..n-1``, in one pass.
+    node (``lb_from``), slots ``0..n-1``, in one pass (:func:`bounds_span`)."""
+    bounds_span(xt, 0, n, x, sqrt_r, a_coef, lb_to, lb_from)
+
+
+@njit
+def bounds_span(xt, lo, hi, x, sqrt_r, a_coef, lb_to, lb_from):
+    """:func:`lower_bounds` for slots ``lo .. hi - 1``.
 
     ``xt`` is the structure-of-arrays copy (4, cap) of the node states, so the loop is
     branch-free and vectorises; both directions share all terms but the along-track
@@ -289,7 +400,12 @@ def lower_bounds(xt, n, x, sqrt_r, a_coef, lb_to, lb_from):
     s1 = math.sqrt(0.75)
     s2 = math.sqrt(0.5)
     s3 = 0.5
-    for i in range(n):
+    # With b = 0 the time terms 2D / sqrt(4 a D / w^(3/2)) are c_w sqrt(D): no division.
+    c1 = 2.0 / math.sqrt(a1)
+    c2 = 2.0 / math.sqrt(a2)
+    c3 = 2.0 / math.sqrt(a3)
+    c4 = 2.0 / math.sqrt(a4)
+    for i in range(lo, hi):
         dpx = x1 - X[i]
         dpy = y1 - Y[i]
         dvx = vx1 - VX[i]
@@ -302,8 +418,8 @@ def lower_bounds(xt, n, x, sqrt_r, a_coef, lb_to, lb_from):
         perp = (vbx * dpy - vby * dpx) * inv
         s = tsr * math.sqrt(dvx * dvx + dvy * dvy + 12.0 * perp * perp)
         dd = 2.0 * d
-        # node -> x: b = max(bs, 0)
-        b = bs if bs > 0.0 else 0.0
+        # One direction has b = |bs|, the other b = 0 (b = max(±bs, 0)).
+        b = abs(bs)
         best = s
         bw = 4.0 * b
         v = dd / (bw + math.sqrt(bw * bw + a1 * d) + TINY) + s * s1
@@ -316,22 +432,19 @@ def lower_bounds(xt, n, x, sqrt_r, a_coef, lb_to, lb_from):
         best = v if v > best else best
         v = dd / (b + math.sqrt(b * b + a4 * d) + TINY)
         best = v if v > best else best
-        lb_to[i] = best
-        # x -> node: b = max(-bs, 0)
-        b = -bs if bs < 0.0 else 0.0
-        best = s
-        bw = 4.0 * b
-        v = dd / (bw + math.sqrt(bw * bw + a1 * d) + TINY) + s * s1
-        best = v if v > best else best
-        bw = 2.0 * b
-        v = dd / (bw + math.sqrt(bw * bw + a2 * d) + TINY) + s * s2
-        best = v if v > best else best
-        bw = b * (4.0 / 3.0)
-        v = dd / (bw + math.sqrt(bw * bw + a3 * d) + TINY) + s * s3
-        best = v if v > best else best
-        v = dd / (b + math.sqrt(b * b + a4 * d) + TINY)
-        best = v if v > best else best
-        lb_from[i] = best
+        rd = math.sqrt(d)
+        best0 = s
+        v = c1 * rd + s * s1
+        best0 = v if v > best0 else best0
+        v = c2 * rd + s * s2
+        best0 = v if v > best0 else best0
+        v = c3 * rd + s * s3
+        best0 = v if v > best0 else best0
+        v = c4 * rd
+        best0 = v if v > best0 else best0
+        # node -> x has b = max(bs, 0), x -> node b = max(-bs, 0).
+        lb_to[i] = best if bs > 0.0 else best0
+        lb_from[i] = best0 if bs > 0.0 else best
 
 
 @njit
@@ -340,58 +453,483 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
     (``backward``: candidate parents of ``x``) or ``c*(x, q)`` (candidate children):
     exact k-nearest in the cost metric, given the lower bounds ``lb`` of those costs.
 
-    The nodes are counting-sorted into :data:`N_BUCKETS` buckets of the bound, of width
-    ``guess[g] / BUCKETS_PER_GUESS`` (``guess[g]``: the previous query's ``k``-th cost;
-    the last bucket takes the rest), and visited bucket by bucket, so nearly in rising
-    order of the bound. The exact solve runs only where the bound is below the current
-    ``k``-th best, and the walk stops at the first bucket that starts above it. Fills
-    ``scratch.keys`` (edge costs, ascending), ``idx``, ``taus`` and returns the count.
+    One pass collects the nodes whose bound is below ``cut = GUESS_MARGIN guess[g]``
+    (``guess[g]``: the previous query's ``k``-th cost), typically 1-3 % of them; they are
+    counting-sorted into :data:`N_BUCKETS` buckets of the bound over ``[0, cut)`` and
+    visited bucket by bucket, so nearly in rising order of the bound. The exact solve
+    runs only where the bound is below the current ``k``-th best, and the walk stops at
+    the first bucket that starts above it. If the ``k``-th best then exceeds ``cut`` (the
+    guess was low), the nodes left out are tried too. Fills ``scratch.keys`` (edge costs,
+    ascending), ``idx``, ``taus`` and returns the count.
     """
     keys = scratch.keys
-    order = scratch.order
-    bucket = scratch.bucket
     guess = tree.guess
     count = 0
     m = n - first
-    width = guess[g] / BUCKETS_PER_GUESS
-    if not width > 0.0 or m <= k + 1:
+    cut = guess[g] * GUESS_MARGIN
+    if not cut > 0.0 or m <= k + 1:
         # Small tree or no guess yet: every node is a candidate anyway.
         for i in range(first, n):
             if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
                 continue
             count = _solve_into(tree, scratch, i, x, backward, r, k, count)
     else:
-        inv = 1.0 / width
-        for b in range(N_BUCKETS + 2):
-            bucket[b] = 0
-        for i in range(first, n):
-            v = lb[i] * inv
-            b = N_BUCKETS if not v < N_BUCKETS else int(v)
-            bucket[b + 1] += 1
-        for b in range(N_BUCKETS + 1):
-            bucket[b + 1] += bucket[b]
-        # bucket[b] is now the start of bucket b; scatter, advancing bucket[b] to its end.
-        for i in range(first, n):
-            v = lb[i] * inv
-            b = N_BUCKETS if not v < N_BUCKETS else int(v)
-            order[bucket[b]] = i
-            bucket[b] += 1
-        start = 0
-        for b in range(N_BUCKETS + 1):
-            if count == k and b * width * LB_SLACK >= keys[k - 1]:
-                break
-            for j in range(start, bucket[b]):
-                i = order[j]
-                if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
-                    continue
-                count = _solve_into(tree, scratch, i, x, backward, r, k, count)
-            start = bucket[b]
+        lo = 0.0
+        for _ in range(GUESS_ROUNDS):
+            count = _nearest_band(tree, scratch, first, n, x, backward, r, k, lb, lo, cut, count)
+            if count == k and keys[k - 1] <= cut * LB_SLACK:
+                break  # every node left has a bound, and so a cost, above the k-th best
+            lo = cut
+            cut *= 2.0
+        else:
+            # Still short of the k-th best: the nodes left out, unordered.
+            for i in range(first, n):
+                if not lb[i] < lo and not (count == k and lb[i] * LB_SLACK >= keys[k - 1]):
+                    count = _solve_into(tree, scratch, i, x, backward, r, k, count)
     if count == k:
         guess[g] = keys[k - 1]
     return count
 
 
 @njit
+def _nearest_band(tree, scratch, first, n, x, backward, r, k, lb, lo, hi, count):
+    """One round of :func:`nearest`: the nodes with ``lo <= lb < hi``, counting-sorted
+    into :data:`N_BUCKETS` buckets of the bound and solved bucket by bucket."""
+    keys = scratch.keys
+    order = scratch.order
+    cand = scratch.cand
+    bucket = scratch.bucket
+    c = 0
+    for i in range(first, n):
+        v = lb[i]
+        if v < hi and not v < lo:
+            cand[c] = i
+            c += 1
+    width = (hi - lo) / N_BUCKETS
+    inv = 1.0 / width
+    for b in range(N_BUCKETS + 1):
+        bucket[b] = 0
+    for j in range(c):
+        bucket[min(int((lb[cand[j]] - lo) * inv), N_BUCKETS - 1) + 1] += 1
+    for b in range(N_BUCKETS):
+        bucket[b + 1] += bucket[b]
+    # bucket[b] is now the start of bucket b; scatter, advancing bucket[b] to its end.
+    for j in range(c):
+        i = cand[j]
+        b = min(int((lb[i] - lo) * inv), N_BUCKETS - 1)
+        order[bucket[b]] = i
+        bucket[b] += 1
+    start = 0
+    for b in range(N_BUCKETS):
+        if count == k and (lo + b * width) * LB_SLACK >= keys[k - 1]:
+            break
+        for j in range(start, bucket[b]):
+            i = order[j]
+            if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
+                continue
+            count = _solve_into(tree, scratch, i, x, backward, r, k, count)
+        start = bucket[b]
+    return count
+
+
+@njit
+def _select(perm, lo, hi, nth, xt, ax):
+    """Reorder ``perm[lo:hi]`` so that ``perm[nth]`` has the ``nth`` smallest
+    ``xt[ax, :]``, none before it larger and none after it smaller (Hoare's quickselect)."""
+    while hi - lo > 1:
+        pivot = xt[ax, perm[(lo + hi) // 2]]
+        i = lo
+        j = hi - 1
+        while i <= j:
+            while xt[ax, perm[i]] < pivot:
+                i += 1
+            while xt[ax, perm[j]] > pivot:
+                j -= 1
+            if i <= j:
+                t = perm[i]
+                perm[i] = perm[j]
+                perm[j] = t
+                i += 1
+                j -= 1
+        if nth <= j:
+            hi = j + 1
+        elif nth >= i:
+            lo = i
+        else:
+            return
+
+
+@njit
+def index_build(index, xt, n, vel_weight):
+    """Rebuild the blocks over slots ``0 .. n - 1``: split ranges at the median of the
+    axis of widest spread (velocities weighted by ``vel_weight`` [m per m/s]) until
+    each holds at most :data:`INDEX_BLOCK` states; returns the number of blocks.
+
+    Depth first, left half first, so the blocks come out in ``perm`` order.
+    """
+    perm = index.perm
+    for i in range(n):
+        perm[i] = i
+    stack = np.empty(128, dtype=np.int64)  # (lo, hi) pairs; depth <= log2(n) + 1
+    stack[0] = 0
+    stack[1] = n
+    top = 2
+    nb = 0
+    box = np.empty(8)
+    while top > 0:
+        top -= 2
+        lo = stack[top]
+        hi = stack[top + 1]
+        for d in range(4):
+            box[d] = math.inf
+            box[4 + d] = -math.inf
+        for m in range(lo, hi):
+            for d in range(4):
+                v = xt[d, perm[m]]
+                if v < box[d]:
+                    box[d] = v
+                if v > box[4 + d]:
+                    box[4 + d] = v
+        if hi - lo > INDEX_BLOCK:
+            ax = 0
+            widest = -1.0
+            for d in range(4):
+                spread = (box[4 + d] - box[d]) * (1.0 if d < 2 else vel_weight)
+                if spread > widest:
+                    widest = spread
+                    ax = d
+            mid = (lo + hi) // 2
+            _select(perm, lo, hi, mid, xt, ax)
+            stack[top] = mid  # right half below, left half on top: popped first
+            stack[top + 1] = hi
+            stack[top + 2] = lo
+            stack[top + 3] = mid
+            top += 4
+            continue
+        index.blo[nb] = lo
+        for d in range(8):
+            index.bbox[d, nb] = box[d]
+        nb += 1
+    index.blo[nb] = n
+    for m in range(n):
+        for d in range(4):
+            index.pxt[d, m] = xt[d, perm[m]]
+    index.meta[0] = n
+    index.meta[1] = nb
+    return nb
+
+
+@njit
+def _refresh_index(tree, index, n, r):
+    """Rebuild the index when too many nodes are pending (amortised O(log n) each)."""
+    if n - index.meta[0] > max(INDEX_PENDING_MIN, INDEX_PENDING * n):
+        index_build(index, tree.xt, n, VEL_SPLIT_WEIGHT * math.sqrt(r))
+
+
+@njit
+def block_bounds(index, x, r):
+    """Coarse :func:`box_bound` of every block in both directions (``bkey``: from the block
+    to ``x``, ``bkey2``: from ``x``), over the few wide intervals of ``Index.coarse``.
+
+    Intervals outside, blocks inside, branch-free over the structure-of-arrays boxes, so
+    the inner loop vectorises: a few ns per block of up to :data:`INDEX_BLOCK` states.
+    """
+    nb = index.meta[1]
+    x_lo = index.bbox[0]
+    y_lo = index.bbox[1]
+    vx_lo = index.bbox[2]
+    vy_lo = index.bbox[3]
+    x_hi = index.bbox[4]
+    y_hi = index.bbox[5]
+    vx_hi = index.bbox[6]
+    vy_hi = index.bbox[7]
+    coarse = index.coarse
+    out = index.bkey
+    out2 = index.bkey2
+    x0 = x[0]
+    y0 = x[1]
+    vx = x[2]
+    vy = x[3]
+    tail = coarse[coarse.shape[0] - 1]  # beyond the last interval: c >= τ
+    for j in range(nb):
+        out[j] = tail
+        out2[j] = tail
+    for c in range(coarse.shape[0] - 1):
+        ta = coarse[c]
+        tb = coarse[c + 1]
+        inv = r / tb
+        inv3 = 12.0 * r / (tb * tb * tb)
+        for j in range(nb):
+            gvx = max(vx_lo[j] - vx, vx - vx_hi[j], 0.0)
+            gvy = max(vy_lo[j] - vy, vy - vy_hi[j], 0.0)
+            # e = Δp - τ v̄ with Δp = x - q (from the block) or q - x (from x)
+            mlx = 0.5 * (vx_lo[j] + vx)
+            mhx = 0.5 * (vx_hi[j] + vx)
+            mly = 0.5 * (vy_lo[j] + vy)
+            mhy = 0.5 * (vy_hi[j] + vy)
+            smin_x = min(ta * mlx, tb * mlx)
+            smax_x = max(ta * mhx, tb * mhx)
+            smin_y = min(ta * mly, tb * mly)
+            smax_y = max(ta * mhy, tb * mhy)
+            dlx = x0 - x_hi[j]
+            dhx = x0 - x_lo[j]
+            dly = y0 - y_hi[j]
+            dhy = y0 - y_lo[j]
+            gx = max(dlx - smax_x, smin_x - dhx, 0.0)
+            gy = max(dly - smax_y, smin_y - dhy, 0.0)
+            gx2 = max(-dhx - smax_x, smin_x + dlx, 0.0)
+            gy2 = max(-dhy - smax_y, smin_y + dly, 0.0)
+            base = ta + (gvx * gvx + gvy * gvy) * inv
+            out[j] = min(out[j], base + (gx * gx + gy * gy) * inv3)
+            out2[j] = min(out2[j], base + (gx2 * gx2 + gy2 * gy2) * inv3)
+
+
+@njit(inline="always")
+def _gap(lo, hi, value):
+    """Distance from ``value`` to the interval ``[lo, hi]``."""
+    return lo - value if value < lo else (value - hi if value > hi else 0.0)
+
+
+@njit(inline="always")
+def _interval_bound(ta, tb, dlx, dhx, dly, dhy, mlx, mhx, mly, mhy, av, ae):
+    """``τa + (av + ae |e|²_min) / ...`` over ``τ`` in ``[ta, tb]`` (see :func:`box_bound`)."""
+    # e over the box and [ta, tb]: [dl - max(τ mh), dh - min(τ ml)], per axis.
+    elo = dlx - max(ta * mhx, tb * mhx)
+    ehi = dhx - min(ta * mlx, tb * mlx)
+    gx = elo if elo > 0.0 else (-ehi if ehi < 0.0 else 0.0)
+    elo = dly - max(ta * mhy, tb * mhy)
+    ehi = dhy - min(ta * mly, tb * mly)
+    gy = elo if elo > 0.0 else (-ehi if ehi < 0.0 else 0.0)
+    return ta + (av + ae * (gx * gx + gy * gy) / (tb * tb)) / tb
+
+
+@njit(inline="always")
+def box_bound(index, j, x, backward, r, limit):
+    r"""Lower bound on ``c*`` between every state in the box of block ``j`` and ``x``
+    (``backward``: from the box to ``x``), tight below ``limit`` (above it, it may be
+    looser, but is still a lower bound).
+
+    For a fixed duration ``τ`` the least effort is known in closed form, so
+
+    .. math:: c^* = \min_{\tau > 0} \tau + r \left(\frac{|\Delta v|^2}{\tau}
+              + \frac{12 |e(\tau)|^2}{\tau^3}\right), \qquad
+              e(\tau) = \Delta p - \tau \bar v
+
+    (the module docstring's ``e``). ``e(τ)`` is linear in ``Δp``, ``v̄`` and ``τ``, so
+    over the box and an interval ``[τa, τb]`` interval arithmetic bounds ``|e|`` from
+    below; with ``|Δv|`` bounded by the box's velocity gap, each interval gives
+    ``τa + r(|Δv|²_min/τb + 12|e|²_min/τb³)``. The bound is the least over the intervals
+    of ``Index.tau``, tried from short to long until ``τa`` passes ``limit`` or the best
+    so far, in groups of :data:`TAU_GROUP`: a group is split into its intervals only
+    where its own bound is below both. It follows the shear of the cost ball (a node far off but driving towards
+    ``x`` is near in cost), which a bound in ``|Δp|`` and ``|Δv|`` alone cannot.
+    """
+    box = index.bbox
+    tau = index.tau
+    gvx = _gap(box[2, j], box[6, j], x[2])
+    gvy = _gap(box[3, j], box[7, j], x[3])
+    av = r * (gvx * gvx + gvy * gvy)
+    ae = 12.0 * r
+    if backward:  # Δp = x - q
+        dlx = x[0] - box[4, j]
+        dhx = x[0] - box[0, j]
+        dly = x[1] - box[5, j]
+        dhy = x[1] - box[1, j]
+    else:  # Δp = q - x
+        dlx = box[0, j] - x[0]
+        dhx = box[4, j] - x[0]
+        dly = box[1, j] - x[1]
+        dhy = box[5, j] - x[1]
+    mlx = 0.5 * (box[2, j] + x[2])
+    mhx = 0.5 * (box[6, j] + x[2])
+    mly = 0.5 * (box[3, j] + x[3])
+    mhy = 0.5 * (box[7, j] + x[3])
+    best = math.inf
+    # Coarse intervals of TAU_GROUP fine ones first; a coarse interval is refined only
+    # when its bound is below both the limit and the best so far.
+    for cm in range(0, N_TAU, TAU_GROUP):
+        ta = tau[cm]
+        if not (ta < best and ta < limit):
+            return ta if ta < best else best
+        v = _interval_bound(ta, tau[cm + TAU_GROUP], dlx, dhx, dly, dhy, mlx, mhx, mly, mhy, av, ae)
+        if not (v < best and v < limit):
+            best = v if v < best else best  # unrefined, the coarse bound holds
+            continue
+        for m in range(cm, cm + TAU_GROUP):
+            ta = tau[m]
+            if not (ta < best and ta < limit):
+                return ta if ta < best else best  # every interval left has τ >= ta
+            v = _interval_bound(ta, tau[m + 1], dlx, dhx, dly, dhy, mlx, mhx, mly, mhy, av, ae)
+            if v < best:
+                best = v
+    ta = tau[N_TAU]  # beyond the last interval: c >= τ
+    return ta if ta < best else best
+
+
+@njit(inline="always")
+def _heap_push(keys, items, size, key, item):
+    """Push ``item`` with ``key`` onto the binary min-heap of ``size`` entries."""
+    j = size
+    while j > 0:
+        parent = (j - 1) >> 1
+        if not keys[parent] > key:
+            break
+        keys[j] = keys[parent]
+        items[j] = items[parent]
+        j = parent
+    keys[j] = key
+    items[j] = item
+    return size + 1
+
+
+@njit(inline="always")
+def _heap_pop(keys, items, size):
+    """Remove the smallest entry of the min-heap of ``size`` entries; returns the new size."""
+    size -= 1
+    key = keys[size]
+    item = items[size]
+    j = 0
+    while True:
+        c = 2 * j + 1
+        if c >= size:
+            break
+        if c + 1 < size and keys[c + 1] < keys[c]:
+            c += 1
+        if not keys[c] < key:
+            break
+        keys[j] = keys[c]
+        items[j] = items[c]
+        j = c
+    keys[j] = key
+    items[j] = item
+    return size
+
+
+@njit
+def nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g, lb):
+    """:func:`nearest` through the :class:`Index`: the same ``k`` nodes (exact), for slots
+    ``first .. n - 1``, opening only the blocks near ``x``.
+
+    Needs :func:`block_bounds` and the bounds ``lb`` of the pending slots (from
+    :func:`bounds_span`) for this ``x``. Best first over one queue: blocks keyed by their
+    coarse bound, then (when popped) by their full :func:`box_bound`; the pending states
+    as one more block keyed by their least bound; single states keyed by their
+    :func:`cost_lower_bound`. A popped block queues its states, a popped state is solved
+    exactly, so solves go in rising order of the bound as in :func:`nearest`. The search
+    stops when the smallest key is not below the current ``k``-th best: every node left
+    has a bound, and so a cost, at least that large. Fills ``scratch.keys``, ``idx``,
+    ``taus`` and returns the count.
+    """
+    keys = scratch.keys
+    hk = index.heap_key
+    hi_ = index.heap_item
+    counters = tree.counters
+    pxt = index.pxt
+    perm = index.perm
+    blo = index.blo
+    pb = scratch.lb
+    pb2 = scratch.lb2
+    sqrt_r = math.sqrt(r)
+    a_coef = 3.0 / (32.0 * sqrt_r)
+    inv_slack = 1.0 / LB_SLACK
+    n_indexed = index.meta[0]
+    nb = index.meta[1]
+    bkey = index.bkey if backward else index.bkey2
+    # Items: block j >= 0 with its coarse key, nb + j with its full key, 2 nb for the
+    # pending states, -1 - slot for a state. Blocks enter the queue in rounds, those with
+    # a coarse key below ``cut`` (from GUESS_MARGIN times the previous k-th cost,
+    # doubling), so the queue stays short; the search ends in the round where the k-th
+    # best is below the cut.
+    start = first if first > n_indexed else n_indexed
+    least = math.inf
+    for i in range(start, n):
+        least = min(least, lb[i])
+    cut = tree.guess[g] * GUESS_MARGIN
+    if not cut > 0.0:
+        cut = math.inf
+    lo = -math.inf
+    size = 0
+    count = 0
+    thr = math.inf
+    while True:
+        if cut >= index.coarse[index.coarse.shape[0] - 1]:
+            cut = math.inf
+        for j in range(nb):
+            v = bkey[j]
+            if v < cut and not v < lo:
+                size = _heap_push(hk, hi_, size, v, j)
+        if least < cut and not least < lo:
+            size = _heap_push(hk, hi_, size, least, 2 * nb)
+        while size > 0:
+            if not (hk[0] < thr and hk[0] < cut):
+                break
+            item = hi_[0]
+            size = _heap_pop(hk, hi_, size)
+            if item < 0:
+                count = _solve_into(tree, scratch, -item - 1, x, backward, r, k, count)
+                if count == k:
+                    thr = keys[k - 1] * inv_slack
+            elif item < nb:
+                counters[INDEX_BOXES] += 1
+                # Limited at the cut too: a block above it waits in the queue for a
+                # later round with the (valid) bound found so far.
+                b = box_bound(index, item, x, backward, r, thr if thr < cut else cut)
+                if b < thr:
+                    size = _heap_push(hk, hi_, size, b, nb + item)
+            elif item < 2 * nb:
+                j = item - nb
+                lo_m = blo[j]
+                hi_m = blo[j + 1]
+                counters[INDEX_STATES] += hi_m - lo_m
+                # The vectorised pass over the block's run of pxt (positions < n_indexed,
+                # so the pending slots' bounds in lb and lb2 stay as they are).
+                bounds_span(pxt, lo_m, hi_m, x, sqrt_r, a_coef, pb, pb2)
+                for m in range(lo_m, hi_m):
+                    i = perm[m]
+                    v = pb[m] if backward else pb2[m]
+                    if v < thr and i >= first:
+                        size = _heap_push(hk, hi_, size, v, -i - 1)
+            else:
+                for i in range(start, n):
+                    if lb[i] < thr:
+                        size = _heap_push(hk, hi_, size, lb[i], -i - 1)
+        if thr <= cut or cut == math.inf:
+            break  # every block not queued has a bound, and so a cost, above the k-th best
+        lo = cut
+        cut *= 2.0
+    if count == k:
+        tree.guess[g] = keys[k - 1]
+    return count
+
+
+@njit
+def _prepare_bounds(tree, scratch, index, n, x, fp):
+    """The bounds both neighbour queries for ``x`` need: in a small tree, every node's
+    (the linear pass); in a large one, the blocks' and the pending nodes'."""
+    r = fp[FP_R]
+    sqrt_r = math.sqrt(r)
+    a_coef = 3.0 / (32.0 * sqrt_r)
+    if not n > fp[FP_INDEX_FROM]:
+        lower_bounds(tree.xt, n, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
+        return
+    _refresh_index(tree, index, n, r)
+    block_bounds(index, x, r)
+    bounds_span(tree.xt, index.meta[0], n, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
+
+
+@njit
+def _neighbors(tree, scratch, index, first, n, x, backward, fp, k, g, lb):
+    """The ``k`` nearest (see :func:`nearest`): through the index in a large tree, by the
+    bounds ``lb`` of the linear pass in a small one."""
+    r = fp[FP_R]
+    if n > fp[FP_INDEX_FROM]:
+        return nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g, lb)
+    return nearest(tree, scratch, first, n, x, backward, r, k, lb, g)
+
+
+# Inlined, like edge_is_free: the records would cost a reference-count update per array
+# on every call, and this runs ~100 times per query.
+@njit(inline="always")
 def _solve_into(tree, scratch, i, x, backward, r, k, count):
     """Exact ``c*`` between node ``i`` and ``x`` into the top-``k`` lists."""
     if backward:
@@ -593,16 +1131,13 @@ def subtree_free_when_shifted(tree, node, t_node, tnew, world):
 
 
 @njit
-def connect_goal(tree, scratch, goal_slot, fp, k, world):
+def connect_goal(tree, scratch, index, goal_slot, fp, k, world):
     """A goal sample ("direct sampling"): give the goal the cheapest free parent among its
     ``k`` nearest nodes if that beats its current cost. Adds no node."""
-    r = fp[FP_R]
-    sqrt_r = math.sqrt(r)
-    a_coef = 3.0 / (32.0 * sqrt_r)
     n = tree.counters[N_NODES]
     goal = tree.xs[goal_slot]
-    lower_bounds(tree.xt, n, goal, sqrt_r, a_coef, scratch.lb, scratch.lb2)
-    count = nearest(tree, scratch, 0, n, goal, True, r, k, scratch.lb, 2)
+    _prepare_bounds(tree, scratch, index, n, goal, fp)
+    count = _neighbors(tree, scratch, index, 0, n, goal, True, fp, k, 2, scratch.lb)
     j = choose_parent(tree, scratch, goal, count, tree.nf[C, goal_slot], fp, world)
     if j >= 0:
         if tree.ni[PARENT, goal_slot] >= 0:
@@ -613,7 +1148,7 @@ def connect_goal(tree, scratch, goal_slot, fp, k, world):
 
 
 @njit
-def insert_state(tree, scratch, x, goal_slot, fp, k, world):
+def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
     """One iteration of Algorithm 1 for the state ``x``: choose a parent lazily, add the
     node, rewire its neighbours and the goal through it (lines 5-16).
 
@@ -630,11 +1165,9 @@ def insert_state(tree, scratch, x, goal_slot, fp, k, world):
     taus = scratch.taus
     cbuf = scratch.cbuf
     r = fp[FP_R]
-    sqrt_r = math.sqrt(r)
-    a_coef = 3.0 / (32.0 * sqrt_r)
     n = counters[N_NODES]
-    lower_bounds(tree.xt, n, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
-    count = nearest(tree, scratch, 0, n, x, True, r, k, scratch.lb, 0)
+    _prepare_bounds(tree, scratch, index, n, x, fp)
+    count = _neighbors(tree, scratch, index, 0, n, x, True, fp, k, 0, scratch.lb)
     j = choose_parent(tree, scratch, x, count, math.inf, fp, world)
     if j < 0:
         counters[REJECTED] += 1
@@ -651,7 +1184,7 @@ def insert_state(tree, scratch, x, goal_slot, fp, k, world):
     xn = xs[new]
 
     # Rewire (lines 9-14): neighbours q for which going through `new` is cheaper.
-    count = nearest(tree, scratch, 1, n, xn, False, r, k, scratch.lb2, 1)
+    count = _neighbors(tree, scratch, index, 1, n, xn, False, fp, k, 1, scratch.lb2)
     for j in range(count):
         q = idx[j]
         if not nf[C, new] + keys[j] < nf[C, q]:
@@ -680,7 +1213,7 @@ def insert_state(tree, scratch, x, goal_slot, fp, k, world):
 
 
 @njit
-def grow(tree, scratch, world, fp, tree_size, samples, is_goal, seeds, max_iters):
+def grow(tree, scratch, index, world, fp, tree_size, samples, is_goal, seeds, max_iters):
     """Run up to ``max_iters`` iterations of Algorithm 1's loop (lines 3-16).
 
     Seeds (waypoints of a previous plan) are inserted first, then the pre-drawn
@@ -715,9 +1248,9 @@ def grow(tree, scratch, world, fp, tree_size, samples, is_goal, seeds, max_iters
             goal_sample = is_goal[pos]
         if goal_sample:
             counters[GOAL_SAMPLES] += 1
-            connect_goal(tree, scratch, goal_slot, fp, k, world)
+            connect_goal(tree, scratch, index, goal_slot, fp, k, world)
         else:
-            insert_state(tree, scratch, x, goal_slot, fp, k, world)
+            insert_state(tree, scratch, index, x, goal_slot, fp, k, world)
         counters[ITER] += 1
         if counters[FIRST_SOLUTION] < 0 and tree.ni[PARENT, goal_slot] >= 0:
             counters[FIRST_SOLUTION] = counters[ITER]

@@ -55,9 +55,8 @@ def local_master(ros_home: str | os.PathLike, *, timeout: float = 15.0) -> Itera
             except OSError:
                 if master.poll() is not None or time.monotonic() > deadline:
                     master.kill()
-                    raise RosUnavailableError(
-                        f"rosmaster did not start on {uri}: {master.stderr.read().decode()[-500:]}"
-                    ) from None
+                    err = master.stderr.read().decode()[-500:] if master.stderr is not None else ""
+                    raise RosUnavailableError(f"rosmaster did not start on {uri}: {err}") from None
                 time.sleep(0.05)
         yield env
     finally:

@@ -51,7 +51,10 @@ from typing import Any
 
 import numpy as np
 
+import kinoplan as kp
+
 from ..errors import InvalidInputError
+from ..world.field import Field
 from . import conversions as conv
 from ._rospy import import_rospy
 
@@ -159,6 +162,7 @@ class NavigatorNode:
 
     def __init__(self, navigator, config: NodeConfig | None = None, *, ns: str = ""):
         self.rospy = rospy = import_rospy()
+        # Lazy import: ROS 1 loads only when a node or a message is built: kinoplan.ros imports without it.
         from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
         from nav_msgs.msg import Odometry, Path
         from std_msgs.msg import String
@@ -183,6 +187,7 @@ class NavigatorNode:
         self._t0: float | None = None  # ROS time of the first tick: the Navigator's t = 0
         self._tf = None
         try:
+            # Lazy import: ROS 1 loads only when a node or a message is built: kinoplan.ros imports without it.
             import tf2_ros
 
             self._tf = tf2_ros.Buffer()
@@ -206,6 +211,7 @@ class NavigatorNode:
         ]
         self._recorder = None
         if self.config.record or self.config.live:
+            # Lazy import: the recorder (~45 ms of import) loads only when recording.
             from ..recording import Recorder
 
             self._recorder = Recorder(
@@ -418,9 +424,7 @@ class NavigatorNode:
             try:
                 if item[0] == "plan":
                     self._publish_plan(*item[1:])
-                elif item[0] == "goal":
-                    from ..world.field import Field
-
+                elif item[0] == "goal" and self._recorder is not None:  # only queued with a recorder
                     field = getattr(self.nav, "field", None) or Field.msl()
                     self._recorder.field(field, goal=item[2], t=max(item[1], 0.0))
                 elif self._recorder is not None:
@@ -454,6 +458,7 @@ class NavigatorNode:
             )
 
     def _record_tick(self, now, pose, velocity, body, trajectory, obstacles) -> None:  # now: Navigator time
+        assert self._recorder is not None  # ticks are queued only with a recorder
         if trajectory is not None:
             ref = trajectory.state(now)
             ref_pose, ref_vel = np.array([ref[0], ref[1], pose[2]]), np.array([ref[2], ref[3], 0.0])
@@ -545,8 +550,6 @@ def run(args, sections: dict | None = None, ros_argv: list[str] | None = None) -
     ``~planner`` (dicts) override their fields, ``~robot_radius``, ``~max_speed``,
     ``~max_accel``, ``~max_rate`` set the robot.
     """
-    import kinoplan as kp
-
     rospy = import_rospy()
     rospy.init_node("kinoplan", argv=["kinoplan", *(ros_argv or [])], disable_signals=False)
     sections = dict(sections or {})
@@ -564,7 +567,7 @@ def run(args, sections: dict | None = None, ros_argv: list[str] | None = None) -
         max_accel=float(rospy.get_param("~max_accel", 3.0)),
         max_rate=float(rospy.get_param("~max_rate", 3.0)),
     )
-    overrides = {}
+    overrides: dict[str, Any] = {}
     if getattr(args, "record", None):
         overrides["record"] = str(args.record)
     if getattr(args, "live", False):

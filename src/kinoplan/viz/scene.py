@@ -3,6 +3,8 @@ grid and the animation)."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..world.field import Field
@@ -37,6 +39,7 @@ class Scene:
     """
 
     def __init__(self, ax, view: EpisodeView, goal, field: Field | None = None, *, lw: float = 1.0):
+        # Lazy import: plotting libraries load only when a figure is drawn.
         from matplotlib.collections import EllipseCollection, LineCollection
         from matplotlib.lines import Line2D
         from matplotlib.patches import Circle
@@ -111,9 +114,10 @@ class Scene:
 
     def legend_handles(self):
         """Proxy artists and labels for a figure legend of this scene."""
+        # Lazy import: plotting libraries load only when a figure is drawn.
         from matplotlib.lines import Line2D
 
-        marker = {"ls": "none", "marker": "o", "mec": "black", "mew": 0.6}
+        marker: dict[str, Any] = {"ls": "none", "marker": "o", "mec": "black", "mew": 0.6}
         handles = [
             Line2D([], [], ms=9, mfc=style.ROBOT_COLOR, **marker),
             Line2D([], [], ms=9, mfc=style.OBSTACLE_COLOR, **marker),

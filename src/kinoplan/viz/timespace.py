@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from ..errors import InvalidInputError
 from ..world.field import Field
 from . import style
 from ._episode import EpisodeView, metrics_title, output_path, trajectory_points
@@ -85,6 +86,7 @@ def _mask_outside(points: np.ndarray, bounds) -> np.ndarray:
 
 def _draw_cycle(ax, result, index: int, view: EpisodeView, field: Field, *, compact: bool = False) -> str:
     """Draw plan cycle ``index`` into 3-D axes ``ax``; returns a one-line caption."""
+    # Lazy import: plotting libraries load only when a figure is drawn.
     from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
     record = result.plans[index]
@@ -123,14 +125,14 @@ def _draw_cycle(ax, result, index: int, view: EpisodeView, field: Field, *, comp
                 rings.append(np.column_stack([cx + r * np.cos(a), cy + r * np.sin(a), np.full(a.size, z)]))
             dt = z_line - record.t_snapshot
             centres.append(np.column_stack([x + vx * dt, y + vy * dt, z_line]))
-        rings = _mask_outside(np.asarray(rings), bounds)
-        centres = _mask_outside(np.asarray(centres), bounds)
+        ring_lines = _mask_outside(np.asarray(rings), bounds)
+        centre_lines = _mask_outside(np.asarray(centres), bounds)
         ax.add_collection3d(
-            Line3DCollection(list(rings), colors=style.OBSTACLE_COLOR, linewidths=0.7, alpha=0.75, zorder=2)
+            Line3DCollection(list(ring_lines), colors=style.OBSTACLE_COLOR, linewidths=0.7, alpha=0.75, zorder=2)
         )
         ax.add_collection3d(
             Line3DCollection(
-                list(centres), colors=style.OBSTACLE_COLOR, linewidths=0.6, alpha=0.5, linestyles="--", zorder=2
+                list(centre_lines), colors=style.OBSTACLE_COLOR, linewidths=0.6, alpha=0.5, linestyles="--", zorder=2
             )
         )
 
@@ -193,11 +195,13 @@ def _draw_cycle(ax, result, index: int, view: EpisodeView, field: Field, *, comp
         tree_txt = f"tree {n_nodes} nodes"
     return (
         f"cycle {index + 1}/{len(result.plans)}: snapshot t = {record.t_snapshot:.2f} s, "
-        f"{tree_txt}, {record.status.lower()} ({record.action}), {record.compute_ms:.1f} ms{arrival}"
+        f"{tree_txt}, {getattr(record, 'label', record.status).lower()} ({record.action}), "
+        f"{record.compute_ms:.1f} ms{arrival}"
     )
 
 
 def _legend_handles():
+    # Lazy import: plotting libraries load only when a figure is drawn.
     from matplotlib.lines import Line2D
 
     return (
@@ -222,8 +226,6 @@ def _legend_handles():
 
 def _require_plans(result) -> None:
     if not result.plans:
-        from ..errors import InvalidInputError
-
         raise InvalidInputError("result: expected an episode with at least one plan cycle, got none")
 
 
@@ -273,8 +275,6 @@ def plot_timespace(
     _require_plans(result)
     index = default_cycle(result) if index is None else int(index)
     if not -len(result.plans) <= index < len(result.plans):
-        from ..errors import InvalidInputError
-
         raise InvalidInputError(f"index: expected a plan cycle in [0, {len(result.plans)}), got {index}")
     index %= len(result.plans)
     field = Field.msl() if field is None else field
