@@ -194,8 +194,8 @@ def _parser() -> argparse.ArgumentParser:
         "--episodes",
         type=_int_in(1, MAX_EPISODES),
         default=20,
-        help="per planner (at most 1000); bench recording: seeds on the simulated clock (at most 5; 2 of them "
-        "also on the wall clock)",
+        help="per planner (at most 1000); bench sweep: per timed run; bench recording: seeds on the simulated "
+        "clock (at most 5; 2 of them also on the wall clock)",
     )
     b.add_argument("--seed", type=_seed, default=0)
     b.add_argument("--sim", choices=["kinematic", "mujoco"], default="kinematic", help="simulator for bench online")
