@@ -33,6 +33,7 @@ kinoplan's own simulator through these same calls.
 
 from __future__ import annotations
 
+import gc
 import math
 import time
 from collections import deque
@@ -1011,8 +1012,6 @@ def _warm_control(nav: Navigator, ticks: int = 40) -> None:
     fails — through all of them. Then, with ``realtime_gc``, the garbage is collected
     once and the survivors frozen (``gc.freeze``), so later full collections stay short.
     """
-    import gc
-
     config = replace(nav.config, clock="sim")
     with Navigator(nav.field, nav.robot_radius, nav.limits, config, planner=_RehearsalPlanner()) as probe:
         probe.set_goal([2.0, 0.0, math.pi / 2])
