@@ -42,7 +42,7 @@ from ..errors import InvalidInputError
 from ..sim.config import Behaviour, ObstacleSpec, SimConfig, _check_spec_fits
 from ..sim.contacts import clearance, swept_clearance
 from ..sim.obstacles import ObstacleCrowd
-from ..sim.simulator import ContactEvent, SimHistory, SimSnapshot, place_obstacles
+from ..sim.simulator import ContactEvent, EpisodeState, SimHistory, SimSnapshot, place_obstacles
 from .config import PhysicsConfig
 from .model import build_mjcf
 from .wheels import OmniKinematics
@@ -73,7 +73,7 @@ def _wrap(theta: float) -> float:
     return math.pi - (math.pi - theta) % (2.0 * math.pi)
 
 
-class MujocoSimulator:
+class MujocoSimulator(EpisodeState):
     """One episode in MuJoCo: the controlled robot among obstacle robots, ticked at ``dt``.
 
     Parameters
@@ -304,11 +304,7 @@ class MujocoSimulator:
             robot_before[None, :2] - obstacles_before, pose[None, :2] - obstacles_after, self._radius_sum
         )
         gap = self._gaps(pose[:2], obstacles_after)
-        for i in np.flatnonzero(~self._overlap & (swept < 0.0)):
-            self._events.append(ContactEvent(self._t, int(i)))
-        self._overlap = gap < 0.0
-        if swept.size:
-            self._min_clearance = min(self._min_clearance, float(swept.min()))
+        self._note_contacts(swept, gap)
         self._left_field = self._left_field or self._outside_field(pose)
         self._log["cmd"].append(cmd.copy())
         self._record(pose, velocity, gap)
@@ -383,10 +379,6 @@ class MujocoSimulator:
     # -- state -----------------------------------------------------------------------
 
     @property
-    def config(self) -> SimConfig:
-        return self._config
-
-    @property
     def physics(self) -> PhysicsConfig:
         return self._physics
 
@@ -414,23 +406,6 @@ class MujocoSimulator:
     def mjcf(self) -> str:
         """The scene's MJCF text."""
         return self._xml
-
-    @property
-    def t(self) -> float:
-        """Simulation time [s] (``steps · dt``, no accumulated rounding)."""
-        return self._t
-
-    @property
-    def steps(self) -> int:
-        return self._step
-
-    @property
-    def start_pose(self) -> np.ndarray:
-        return self._start
-
-    @property
-    def goal(self) -> np.ndarray:
-        return self._goal
 
     @property
     def robot_pose(self) -> np.ndarray:
@@ -473,40 +448,9 @@ class MujocoSimulator:
         return self._crowd.radius.copy()
 
     @property
-    def obstacle_behaviours(self) -> tuple[Behaviour, ...]:
-        return self._crowd.behaviours
-
-    @property
     def distance_to_goal(self) -> float:
         q = self._data.qpos
         return float(math.hypot(q[0] - self._goal[0], q[1] - self._goal[1]))
-
-    # -- metrics ---------------------------------------------------------------------
-
-    @property
-    def contacts(self) -> int:
-        """Number of contact events so far (separated -> overlapping, per obstacle)."""
-        return len(self._events)
-
-    @property
-    def contact_events(self) -> tuple[ContactEvent, ...]:
-        return tuple(self._events)
-
-    @property
-    def min_clearance(self) -> float:
-        """Smallest surface distance between the robot and any obstacle so far [m]
-        (negative when they overlapped, ``inf`` without obstacles)."""
-        return self._min_clearance
-
-    @property
-    def clearance(self) -> float:
-        """Smallest surface distance between the robot and any obstacle now [m]."""
-        return self._log["gap"][-1]
-
-    @property
-    def left_field(self) -> bool:
-        """Whether the robot's disc ever left the field at a tick (the boards stop it)."""
-        return self._left_field
 
     @property
     def contact_impulses(self) -> np.ndarray:

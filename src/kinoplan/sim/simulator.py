@@ -30,7 +30,7 @@ from .robot import OmniRobot
 if TYPE_CHECKING:
     from ..world import World
 
-__all__ = ["ContactEvent", "SimHistory", "SimSnapshot", "Simulator", "place_obstacles"]
+__all__ = ["ContactEvent", "EpisodeState", "SimHistory", "SimSnapshot", "Simulator", "place_obstacles"]
 
 
 def _frozen(a) -> np.ndarray:
@@ -188,7 +188,88 @@ def place_obstacles(
     return specs
 
 
-class Simulator:
+class EpisodeState:
+    """What every kinoplan simulator keeps the same way: the clock, start and goal, the
+    obstacles' behaviours, and the contact bookkeeping (events when a robot-obstacle pair
+    goes from separated to overlapping, the least clearance over all instants, and
+    whether the robot left the field). :class:`Simulator` and the MuJoCo simulator share
+    it; each sets the attributes in its constructor and calls :meth:`_note_contacts`
+    after every step."""
+
+    _config: SimConfig
+    _t: float
+    _step: int
+    _start: np.ndarray
+    _goal: np.ndarray
+    _crowd: ObstacleCrowd
+    _events: list[ContactEvent]
+    _overlap: np.ndarray
+    _min_clearance: float
+    _left_field: bool
+    _log: dict
+
+    def _note_contacts(self, swept: np.ndarray, gap: np.ndarray) -> None:
+        """Fold in one step: ``swept`` the least clearance per obstacle over the step,
+        ``gap`` the clearance per obstacle at its end [m]."""
+        for i in np.flatnonzero(~self._overlap & (swept < 0.0)):
+            self._events.append(ContactEvent(self._t, int(i)))
+        self._overlap = gap < 0.0
+        if swept.size:
+            self._min_clearance = min(self._min_clearance, float(swept.min()))
+
+    @property
+    def config(self) -> SimConfig:
+        return self._config
+
+    @property
+    def t(self) -> float:
+        """Simulation time [s] (``steps · dt``, no accumulated rounding)."""
+        return self._t
+
+    @property
+    def steps(self) -> int:
+        return self._step
+
+    @property
+    def start_pose(self) -> np.ndarray:
+        return self._start
+
+    @property
+    def goal(self) -> np.ndarray:
+        return self._goal
+
+    @property
+    def obstacle_behaviours(self) -> tuple[Behaviour, ...]:
+        return self._crowd.behaviours
+
+    @property
+    def contacts(self) -> int:
+        """Number of contact events so far (separated -> overlapping, per obstacle)."""
+        return len(self._events)
+
+    @property
+    def contact_events(self) -> tuple[ContactEvent, ...]:
+        return tuple(self._events)
+
+    @property
+    def min_clearance(self) -> float:
+        """Smallest surface distance between the robot and any obstacle so far [m],
+        over all instants (linear interpolation between ticks); negative when they
+        overlapped, ``inf`` without obstacles."""
+        return self._min_clearance
+
+    @property
+    def clearance(self) -> float:
+        """Smallest surface distance between the robot and any obstacle now [m]."""
+        return self._log["gap"][-1]
+
+    @property
+    def left_field(self) -> bool:
+        """Whether the robot (its whole disc) ever left the field at a tick."""
+        return self._left_field
+
+
+class Simulator(EpisodeState):
     """One episode: the controlled robot among moving obstacle robots, ticked at ``dt``.
 
     Parameters
@@ -296,11 +377,7 @@ class Simulator:
             robot_before[None, :] - obstacles_before, robot_after[None, :] - self._crowd.position, self._radius_sum
         )
         gap = self._gaps()
-        for i in np.flatnonzero(~self._overlap & (swept < 0.0)):
-            self._events.append(ContactEvent(self._t, int(i)))
-        self._overlap = gap < 0.0
-        if swept.size:
-            self._min_clearance = min(self._min_clearance, float(swept.min()))
+        self._note_contacts(swept, gap)
         self._left_field = self._left_field or self._outside_field()
         self._log["cmd"].append(cmd.copy())
         self._record(gap)
@@ -322,27 +399,6 @@ class Simulator:
         log["gap"].append(float(gap.min()) if gap.size else math.inf)
 
     # -- state -----------------------------------------------------------------------
-
-    @property
-    def config(self) -> SimConfig:
-        return self._config
-
-    @property
-    def t(self) -> float:
-        """Simulation time [s] (``steps · dt``, no accumulated rounding)."""
-        return self._t
-
-    @property
-    def steps(self) -> int:
-        return self._step
-
-    @property
-    def start_pose(self) -> np.ndarray:
-        return self._start
-
-    @property
-    def goal(self) -> np.ndarray:
-        return self._goal
 
     @property
     def robot_pose(self) -> np.ndarray:
@@ -374,40 +430,8 @@ class Simulator:
         return self._crowd.radius.copy()
 
     @property
-    def obstacle_behaviours(self) -> tuple[Behaviour, ...]:
-        return self._crowd.behaviours
-
-    @property
     def distance_to_goal(self) -> float:
         return float(np.hypot(*(self._robot.pose[:2] - self._goal)))
-
-    # -- metrics ---------------------------------------------------------------------
-
-    @property
-    def contacts(self) -> int:
-        """Number of contact events so far (separated -> overlapping, per obstacle)."""
-        return len(self._events)
-
-    @property
-    def contact_events(self) -> tuple[ContactEvent, ...]:
-        return tuple(self._events)
-
-    @property
-    def min_clearance(self) -> float:
-        """Smallest surface distance between the robot and any obstacle so far [m],
-        over all instants (linear interpolation between ticks); negative when they
-        overlapped, ``inf`` without obstacles."""
-        return self._min_clearance
-
-    @property
-    def clearance(self) -> float:
-        """Smallest surface distance between the robot and any obstacle now [m]."""
-        return self._log["gap"][-1]
-
-    @property
-    def left_field(self) -> bool:
-        """Whether the robot (its whole disc) ever left the field at a tick."""
-        return self._left_field
 
     def history(self) -> SimHistory:
         """The recorded episode (arrays, built on demand and cached until the next step)."""
