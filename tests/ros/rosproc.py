@@ -5,15 +5,13 @@ from __future__ import annotations
 
 import functools
 import os
-import signal
-import subprocess
-import sys
 import threading
 import time
 
 import pytest
 
 from kinoplan.ros import ros_available
+from kinoplan.ros.master import KinoplanProcess
 
 
 @functools.cache
@@ -33,41 +31,8 @@ def require_ros() -> None:
     pytest.skip(f"ROS 1 not installed: {why}")
 
 
-class Proc:
-    """``python -m kinoplan ARGS`` with the master's environment; stopped with SIGINT
-    (as Ctrl-C), so the node shuts down cleanly and prints its summary."""
-
-    def __init__(self, args: list[str], env: dict):
-        self.args = args
-        self.proc = subprocess.Popen(
-            [sys.executable, "-m", "kinoplan", *args],
-            env=dict(env, PYTHONUNBUFFERED="1"),
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-        )
-        self.lines: list[str] = []
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
-
-    def _read(self) -> None:
-        for line in self.proc.stdout:
-            self.lines.append(line.rstrip("\n"))
-
-    def stop(self, timeout: float = 10.0) -> int:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-        self._reader.join(timeout=2.0)
-        return self.proc.returncode
-
-    @property
-    def output(self) -> str:
-        return "\n".join(self.lines[-40:])
+#: The nodes as processes (kept under the tests' old name).
+Proc = KinoplanProcess
 
 
 class Listener:

@@ -12,61 +12,29 @@ from __future__ import annotations
 
 import ast
 import json
-import signal
-import subprocess
-import sys
 import tempfile
-import threading
 from pathlib import Path
 
 import numpy as np
 
-from ..ros.master import local_master
+from ..ros.master import KinoplanProcess, local_master
 from ..ros.node import bare_ticker_lateness
 
 __all__ = ["run"]
 
 
-def _spawn(args: list[str], env: dict) -> tuple[subprocess.Popen, list[str]]:
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "kinoplan", *args],
-        env=dict(env, PYTHONUNBUFFERED="1"),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    lines: list[str] = []
-
-    def read():
-        assert proc.stdout is not None  # stdout=PIPE
-        for line in proc.stdout:
-            lines.append(line.rstrip("\n"))
-
-    threading.Thread(target=read, daemon=True).start()
-    return proc, lines
-
-
-def _stop(proc: subprocess.Popen, timeout: float = 20.0) -> None:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-
-
 def _episode(seed: int, env: dict, max_time: float) -> dict:
     ns = f"__ns:=/bench{seed}"
-    node, node_out = _spawn(["ros", "--seed", str(seed), ns], env)
-    sim, sim_out = _spawn(["ros-sim", "--seed", str(seed), "--stop-at-goal", "--max-time", str(max_time), ns], env)
+    node = KinoplanProcess(["ros", "--seed", str(seed), ns], env)
+    sim = KinoplanProcess(["ros-sim", "--seed", str(seed), "--stop-at-goal", "--max-time", str(max_time), ns], env)
     bare = []
     try:
-        while sim.poll() is None:
+        while sim.proc.poll() is None:
             bare.append(bare_ticker_lateness(seconds=1.0))
     finally:
-        _stop(sim)
-        _stop(node)
+        sim.stop(timeout=20.0)
+        node.stop(timeout=20.0)
+    node_out, sim_out = node.lines, sim.lines
     stats = [ln for ln in node_out if ln.startswith("kinoplan ros: {")]
     if not stats:
         raise RuntimeError(f"kinoplan ros printed no statistics; its last lines: {node_out[-10:]}")

@@ -1,22 +1,26 @@
-"""A ROS 1 master of one's own: ``rosmaster --core`` on a free loopback port.
+"""A ROS 1 master of one's own, and kinoplan's nodes as processes beside it.
 
 For tests and benchmarks that need a real master and must leave nothing behind; a robot
-uses its own ``roscore``.
+uses its own ``roscore``. rospy allows one node per process, so each node runs as
+``python -m kinoplan ros`` / ``ros-sim`` (:class:`KinoplanProcess`).
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import socket
 import subprocess
+import sys
+import threading
 import time
 import xmlrpc.client
 from collections.abc import Iterator
 
 from ._rospy import RosUnavailableError
 
-__all__ = ["local_master"]
+__all__ = ["KinoplanProcess", "local_master"]
 
 
 def _free_port() -> int:
@@ -65,3 +69,44 @@ def local_master(ros_home: str | os.PathLike, *, timeout: float = 15.0) -> Itera
             master.wait(timeout=5)
         except subprocess.TimeoutExpired:
             master.kill()
+
+
+class KinoplanProcess:
+    """``python -m kinoplan ARGS`` in the environment ``env`` (e.g. :func:`local_master`'s),
+    its output kept line by line in :attr:`lines`; :meth:`stop` sends SIGINT (as Ctrl-C),
+    so a node shuts down cleanly and prints its summary, and kills it after ``timeout``."""
+
+    def __init__(self, args: list[str], env: dict):
+        self.args = args
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "kinoplan", *args],
+            env=dict(env, PYTHONUNBUFFERED="1"),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+        self.lines: list[str] = []
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            self.lines.append(line.rstrip("\n"))
+
+    def stop(self, timeout: float = 10.0) -> int:
+        """End the process (SIGINT, then SIGKILL after ``timeout`` seconds); its exit code."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self._reader.join(timeout=2.0)
+        return self.proc.returncode
+
+    @property
+    def output(self) -> str:
+        """The last 40 lines."""
+        return "\n".join(self.lines[-40:])
