@@ -149,3 +149,43 @@ def test_the_worker_runs_under_sched_batch_so_a_request_never_preempts_the_sende
             assert os.sched_getscheduler(worker.pid) == policy
             assert worker.submit(_request())
             _wait(lambda: worker.poll() is not None or not worker.busy)
+
+
+def test_a_child_that_dies_while_idle_is_refused_not_a_crash():
+    # Found by the type checker: the restart kept the old child's "ready", so the next
+    # submit wrote to the closed pipe (AttributeError out of Navigator.update).
+    worker = PlannerWorker(DirectPlanner(), deadline=5.0)
+    try:
+        _wait(lambda: worker.ready)
+        pid = worker.pid
+        os.kill(pid, signal.SIGKILL)
+        _wait(lambda: not _alive(pid), timeout=10.0)
+        assert not worker.submit(_request())  # noticed: refused until a fresh child is ready
+        assert worker.events == ["died"] and worker.restarts == 1
+        assert worker.poll() is None  # nothing was in flight, so nothing is owed
+        _wait(lambda: worker.ready)
+        assert worker.pid != pid and worker.submit(_request())
+        _wait(lambda: (r := worker.poll()) is not None and setattr(worker, "_last", r) is None)
+        assert worker._last.solved
+    finally:
+        worker.close()
+
+
+def test_a_hang_noticed_by_ready_is_still_reported_by_poll_once():
+    # Found by the type checker: a hang noticed by ``ready`` (Navigator.worker_ready) left
+    # poll reading the closed pipe, and the lost request was never answered.
+    worker = PlannerWorker(DirectPlanner(), deadline=0.3)
+    try:
+        _wait(lambda: worker.ready)
+        pid = worker.pid
+        os.kill(pid, signal.SIGSTOP)
+        assert worker.submit(_request())
+        _wait(lambda: not worker.ready and worker.restarts == 1)  # `ready` watches the child: the hang
+        assert worker.events == ["hung"]
+        reply = worker.poll()
+        assert reply is not None and reply.status == "WORKER_HUNG" and not reply.solved
+        assert reply.compute_ms >= 300.0
+        assert worker.poll() is None  # once
+    finally:
+        worker.close()
+    _wait(lambda: not _alive(pid), timeout=10.0)

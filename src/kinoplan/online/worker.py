@@ -34,9 +34,18 @@ import queue
 import threading
 import time
 import weakref
+from typing import TYPE_CHECKING
 
 from ..status import ReplyStatus
 from .protocol import Planner, PlanReply, PlanRequest
+
+if TYPE_CHECKING:
+    from multiprocessing.connection import Connection
+    from multiprocessing.context import SpawnProcess
+
+    #: The parent's end of the pipe: requests (None asks the child to stop) go out;
+    #: ``"ready"`` once, then one reply per request, come back.
+    _Conn = Connection[PlanRequest | None, PlanReply | str]
 
 __all__ = ["PlannerWorker", "ProcessPlanner", "ThreadWorker"]
 
@@ -73,7 +82,7 @@ def _serve(planner, conn, batch: bool = False) -> None:  # pragma: no cover - ru
         conn.send(reply)
 
 
-def _kill(proc) -> None:
+def _kill(proc: SpawnProcess | None) -> None:
     if proc is not None and proc.is_alive():
         proc.kill()  # SIGKILL also ends a stopped process
         proc.join(timeout=2.0)
@@ -120,10 +129,13 @@ class PlannerWorker:
         self.start_timeout = float(start_timeout)
         self.batch = bool(batch)
         self._ctx = mp.get_context("spawn")
-        self._proc = None
-        self._conn = None
+        # Invariants: _proc and _conn are set and cleared together; _ready (the child said
+        # so) and _busy_since (a request is in flight) are only ever set while they are set.
+        self._proc: SpawnProcess | None = None
+        self._conn: _Conn | None = None
         self._ready = False
         self._busy_since: float | None = None
+        self._lost: PlanReply | None = None  # owed for a request lost with its child, once
         self._started_at = 0.0
         self._next_start = 0.0
         self._failures = 0
@@ -136,13 +148,13 @@ class PlannerWorker:
 
     # The finalizer must not hold ``self``; it kills whatever child is current.
     @property
-    def _proc_box(self) -> list:
+    def _proc_box(self) -> list[SpawnProcess | None]:
         if not hasattr(self, "_box"):
-            self._box = [None]
+            self._box: list[SpawnProcess | None] = [None]
         return self._box
 
     @staticmethod
-    def _finalize(box) -> None:
+    def _finalize(box: list[SpawnProcess | None]) -> None:
         _kill(box[0])
 
     def _start(self) -> None:
@@ -159,12 +171,22 @@ class PlannerWorker:
         self._started_at = time.monotonic()
 
     def _restart(self, why: str) -> None:
+        """Kill the child (``why``: ``"died"``, ``"hung"``, ``"start_timeout"``) and
+        schedule a new one; a request in flight is lost with it, and :meth:`poll` owes
+        its unsolved reply."""
         self.events.append(why)
+        busy_since = self._busy_since
+        if busy_since is not None:
+            status = ReplyStatus.WORKER_DIED if why == "died" else ReplyStatus.WORKER_HUNG
+            waited = (time.monotonic() - busy_since) * 1e3
+            self._lost = PlanReply(solved=False, status=status, trajectory=None, compute_ms=waited)
         _kill(self._proc)
         if self._conn is not None:
             self._conn.close()
         self._proc, self._conn = None, None
         self._proc_box[0] = None
+        self._ready = False
+        self._busy_since = None
         self._failures += 1
         self.restarts += 1
         # Back off after repeated failures (a child that dies at start-up must not spin).
@@ -173,17 +195,18 @@ class PlannerWorker:
     def _watch(self) -> None:
         """Notice death, a hang or a finished start-up; restart when due."""
         now = time.monotonic()
-        if self._proc is None:
+        proc, conn = self._proc, self._conn
+        if proc is None or conn is None:
             if not self._closed and now >= self._next_start:
                 self._start()
             return
-        if not self._proc.is_alive():
+        if not proc.is_alive():
             self._restart("died")
             return
         if not self._ready:
             try:
-                if self._conn.poll():
-                    self._ready = self._conn.recv() == "ready"
+                if conn.poll():
+                    self._ready = conn.recv() == "ready"
             except (EOFError, OSError):
                 self._restart("died")
                 return
@@ -207,8 +230,11 @@ class PlannerWorker:
         """Hand ``request`` to the child; ``False`` if it is not ready or still busy."""
         if self._closed or not self.ready:
             return False
+        conn = self._conn
+        if conn is None:  # never: ready means a child that said so (see __init__)
+            return False
         try:
-            self._conn.send(request)
+            conn.send(request)
         except (BrokenPipeError, OSError):
             self._restart("died")
             return False
@@ -218,28 +244,34 @@ class PlannerWorker:
     def poll(self) -> PlanReply | None:
         """The reply to the request in flight, if it has arrived; never blocks.
 
-        A request lost with its child (death or hang) yields an unsolved reply whose
-        status is ``WORKER_DIED`` or ``WORKER_HUNG``, once.
+        A request lost with its child (death or hang, noticed here or by :attr:`ready`)
+        yields an unsolved reply whose status is ``WORKER_DIED`` or ``WORKER_HUNG``, once.
         """
-        if self._busy_since is None:
+        lost = self._lost
+        if lost is not None:
+            self._lost = None
+            return lost
+        busy_since, proc, conn = self._busy_since, self._proc, self._conn
+        if busy_since is None or proc is None or conn is None:  # idle (busy implies a child)
             self._watch()
             return None
         try:
-            if self._conn.poll():
-                reply = self._conn.recv()
+            if conn.poll():
+                reply = conn.recv()
                 self._busy_since = None
                 self._failures = 0
-                return reply
+                if isinstance(reply, PlanReply):
+                    return reply
+                return PlanReply(solved=False, status=ReplyStatus.BAD_REPLY, trajectory=None, compute_ms=float("nan"))
         except (EOFError, OSError):
             pass
-        alive = self._proc.is_alive()
-        hung = time.monotonic() - self._busy_since > self.deadline
+        alive = proc.is_alive()
+        hung = time.monotonic() - busy_since > self.deadline
         if alive and not hung:
             return None
-        waited = (time.monotonic() - self._busy_since) * 1e3
         self._restart("died" if not alive else "hung")
-        status = ReplyStatus.WORKER_DIED if not alive else ReplyStatus.WORKER_HUNG
-        return PlanReply(solved=False, status=status, trajectory=None, compute_ms=waited)
+        lost, self._lost = self._lost, None
+        return lost
 
     def close(self) -> None:
         """Stop the child for certain: ask, wait briefly, then SIGKILL."""
