@@ -40,7 +40,7 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from enum import Enum
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -53,7 +53,7 @@ from ..tracking.pi_tracker import PITracker
 from ..tracking.reference import ConstantHeading, PoseReference, wrap_angle
 from ..trajectory import Trajectory
 from ..world.field import Field
-from ..world.obstacles import MovingCircle
+from ..world.obstacles import MovingCircle, TrajectoryObstacle
 from ..world.world import World
 from . import safety
 from .config import OnlineConfig
@@ -62,6 +62,9 @@ from .planners import make_planner
 from .prediction import inflate, observed_world, pursuer_worlds
 from .protocol import Planner, PlanReply, PlanRequest
 from .safety import Action
+
+if TYPE_CHECKING:  # the worker module loads only on the wall clock (see _start_worker)
+    from .worker import PlannerWorker, ThreadWorker
 
 __all__ = ["Command", "NavStatus", "Navigator", "PlanRecord"]
 
@@ -164,7 +167,7 @@ class _InFlight:
     t_effect: float
     reason: str
     start: np.ndarray
-    request: PlanRequest
+    request: PlanRequest | None  # None for an emergency cycle, which asks no planner
     obstacles: np.ndarray
     pursuers: np.ndarray
     world_bare: World
@@ -372,7 +375,7 @@ class Navigator:
             )
         )
         self._obs = ObstacleTracker()
-        self._worker = None
+        self._worker: PlannerWorker | ThreadWorker | None = None
         if self.clock == "wall":
             self._start_worker()
             try:
@@ -393,7 +396,8 @@ class Navigator:
         self._arrived = False
         self._rows = np.zeros((0, 5))
         self._pursuers = np.zeros(0, dtype=bool)
-        self._accels = self._top = None
+        self._accels: np.ndarray | None = None  # (K, 2) estimated accelerations, with prediction="pursuit"
+        self._top: np.ndarray | None = None  # (K,) top speeds seen, likewise
         self._latencies: list[float] = []  # wall clock: request-to-reply [s], caller's clock
         self.last_plan: PlanRecord | None = None
         #: The newest plan cycles (bounded, so an hour of driving keeps memory flat).
@@ -548,24 +552,27 @@ class Navigator:
         self._t_prev = t
         state = np.array([pose[0], pose[1], velocity[0], velocity[1]])
 
-        if self._goal is None:
+        goal = self._goal
+        if goal is None:
             return self._idle(t, pose, velocity, state, dt)
         if self._reference is None:
             self._reference = PoseReference.hold(pose, t0=t)
             self._tracker.reset()
-        if self._worker is not None:
-            self._collect(t)
+        # From here on, while a goal is set, the reference is only ever replaced (_adopt).
+        worker = self._worker
+        if worker is not None:
+            self._collect(worker, t)
         if self._pending is not None and t >= self._pending.record.t_effect - 1e-9:
             self._adopt(self._pending, t)
             self._pending = None
-        self._check_arrival(pose, velocity)
+        self._check_arrival(goal, pose, velocity)
 
-        world_bare = None
+        world_bare: World | None = None
         reason = None
         threat = math.inf
         if self.config.event_replan or self.config.evasion:
             world_bare = self._world(t)
-            threat = self._threat(t, world_bare)
+            threat = self._threat(t, world_bare, self._reference)
         deviated = (
             float(np.hypot(*(state[:2] - self._reference.translation.state(t)[:2]))) > self.config.deviation_replan
         )
@@ -580,10 +587,10 @@ class Navigator:
         ):
             if world_bare is None:
                 world_bare = self._world(t)
-            self._plan(t, state, reason, deviated, world_bare)
+            self._plan(t, state, reason, deviated, world_bare, goal, self._reference)
             if reason == "contact":
                 self.counters["events"] += 1
-        if self.config.evasion and threat < math.inf:
+        if self.config.evasion and threat < math.inf and world_bare is not None:  # threat: judged in world_bare
             self._emergency(t, state, threat, world_bare)
 
         cmd = self._tracker.update(t, pose, self._reference, dt)
@@ -641,9 +648,9 @@ class Navigator:
     def _brake_decel(self) -> float:
         return min(self.config.brake_decel, self.limits.max_accel)
 
-    def _check_arrival(self, pose, velocity) -> None:
+    def _check_arrival(self, goal: np.ndarray, pose, velocity) -> None:
         cfg = self.config
-        near = math.hypot(pose[0] - self._goal[0], pose[1] - self._goal[1]) <= cfg.goal_tolerance
+        near = math.hypot(pose[0] - goal[0], pose[1] - goal[1]) <= cfg.goal_tolerance
         slow = math.hypot(velocity[0], velocity[1]) <= cfg.goal_speed_tolerance
         if near and slow:
             self._arrived = True
@@ -672,11 +679,11 @@ class Navigator:
         cfg = self.config
         return inflate(world_bare, cfg.safety_margin, cfg.uncertainty_growth, cfg.growth_limit)
 
-    def _threat(self, t: float, world_bare: World) -> float:
-        """First predicted contact [caller's time] of the reference in force over
+    def _threat(self, t: float, world_bare: World, reference: PoseReference) -> float:
+        """First predicted contact [caller's time] of ``reference`` (the one in force) over
         ``contact_horizon``, against the prediction with the safety margin (no growth)."""
         horizon = self.config.contact_horizon
-        probe = safety.extend(self._reference.translation.after(t), t + horizon).shifted(-t)
+        probe = safety.extend(reference.translation.after(t), t + horizon).shifted(-t)
         if probe.t_end > horizon:
             probe = _until(probe, horizon)
         # A margin on every obstacle is the same contact test as a robot grown by it.
@@ -684,11 +691,13 @@ class Navigator:
         contact = world.first_contact(probe)
         return t + contact if math.isfinite(contact) else math.inf
 
-    def _start_state(self, t: float, t_effect: float, state: np.ndarray, deviated: bool) -> np.ndarray:
+    def _start_state(
+        self, t: float, t_effect: float, state: np.ndarray, deviated: bool, reference: PoseReference
+    ) -> np.ndarray:
         if deviated:
             lead = t_effect - t
             return np.array([state[0] + state[2] * lead, state[1] + state[3] * lead, state[2], state[3]])
-        return self._reference.translation.state(t_effect)
+        return reference.translation.state(t_effect)
 
     def _lead(self) -> float:
         """How far ahead a plan's effect time is set [s]."""
@@ -698,7 +707,18 @@ class Navigator:
         # The 90th percentile of measured latencies plus one tick, within sane bounds.
         return float(np.clip(np.percentile(recent, 90) + self.config.control_dt, self.config.control_dt, 0.5))
 
-    def _plan(self, t: float, state: np.ndarray, reason: str, deviated: bool, world_bare: World) -> None:
+    def _plan(
+        self,
+        t: float,
+        state: np.ndarray,
+        reason: str,
+        deviated: bool,
+        world_bare: World,
+        goal: np.ndarray,
+        reference: PoseReference,
+    ) -> None:
+        """Plan (sim clock) or request a plan (wall clock) towards ``goal`` from the state
+        that ``reference``, the one in force, predicts for the effect time."""
         cfg = self.config
         if reason in ("periodic", "goal"):
             base = t if self._next_periodic == -math.inf else self._next_periodic
@@ -707,17 +727,17 @@ class Navigator:
             return  # one request at a time; the safety layer covers the gap
         self._last_request = t
         t_effect = t + self._lead()
-        start = self._start_state(t, t_effect, state, deviated)
+        start = self._start_state(t, t_effect, state, deviated, reference)
         planning = self._planning_world(world_bare)
-        goal_state = np.array([self._goal[0], self._goal[1], 0.0, 0.0])
+        goal_state = np.array([goal[0], goal[1], 0.0, 0.0])
         vmax, amax = self._planner_limits()
         seeds = cruise_seeds(start, goal_state, vmax, amax) if cfg.cruise_seeds else None
         if cfg.corridor_seeds and math.isfinite(vmax):
             corridor = corridor_seeds(start, goal_state, vmax)
             seeds = corridor if seeds is None else np.concatenate([seeds, corridor])
         previous = None
-        if self._reference is not None and self._reference.translation.duration > 0.0:
-            previous = self._reference.translation.shifted(-t)
+        if reference.translation.duration > 0.0:
+            previous = reference.translation.shifted(-t)
         request = PlanRequest(
             world=planning,
             bare_world=world_bare,
@@ -736,13 +756,12 @@ class Navigator:
         elif self._worker.submit(request):
             self._inflight = flight
 
-    def _collect(self, t: float) -> None:
+    def _collect(self, worker: PlannerWorker | ThreadWorker, t: float) -> None:
         """Wall clock: pick up the worker's reply, if it has come."""
         if self._inflight is None:
-            if self._worker is not None:
-                self._worker.ready  # noqa: B018 - lets it notice death and restart
+            worker.ready  # noqa: B018 - lets it notice death and restart
             return
-        reply = self._worker.poll()
+        reply = worker.poll()
         if reply is None:
             return
         flight, self._inflight = self._inflight, None
@@ -789,9 +808,10 @@ class Navigator:
                 self._pending = None
             return
         # No plan: rank the fallbacks from the effect time on against the newest prediction.
+        goal, reference = self._driving()
         t_e = max(flight.t_effect, t_now)
-        start = self._reference.translation.state(t_e)
-        candidates = self._candidates(t_s, t_e, start, reply.partial)
+        start = reference.translation.state(t_e)
+        candidates = self._candidates(goal, reference, t_s, t_e, start, reply.partial)
         horizon = t_e - t_s + self.config.horizon_check
         bares, plannings = self._judging_worlds(
             flight.world_bare, flight.pursuers, flight.obstacles, candidates, horizon
@@ -815,16 +835,25 @@ class Navigator:
         bares = pursuer_worlds(world_bare, pursuers, rows, extended, horizon + 0.1)
         return bares, [self._planning_world(w) for w in bares]
 
-    def _candidates(self, t_s: float, t_e: float, start: np.ndarray, partial: Trajectory | None):
-        """Fallback candidates from ``start`` at ``t_e``, in the snapshot frame (t_s = 0)."""
+    def _candidates(
+        self,
+        goal: np.ndarray,
+        reference: PoseReference,
+        t_s: float,
+        t_e: float,
+        start: np.ndarray,
+        partial: Trajectory | None,
+    ) -> list[tuple[Action, Trajectory]]:
+        """Fallback candidates from ``start`` at ``t_e``, in the snapshot frame (t_s = 0):
+        keep ``reference`` (the one in force), the planner's partial plan, brake, dodges."""
         cfg = self.config
         e = t_e - t_s
-        out: list[tuple[Action, Trajectory]] = [(Action.KEEP, self._reference.translation.after(t_e).shifted(-t_s))]
+        out: list[tuple[Action, Trajectory]] = [(Action.KEEP, reference.translation.after(t_e).shifted(-t_s))]
         if partial is not None and partial.duration > 0.0:
             out.append((Action.PARTIAL, partial))
         out.append((Action.BRAKE, safety.brake(start, e, self._brake_decel())))
         if cfg.evasion:
-            goal_dir = math.atan2(self._goal[1] - start[1], self._goal[0] - start[0])
+            goal_dir = math.atan2(goal[1] - start[1], goal[0] - start[0])
             heading = math.atan2(start[3], start[2]) if math.hypot(start[2], start[3]) > 0.2 else goal_dir
             for traj in safety.dodges(
                 start,
@@ -841,7 +870,10 @@ class Navigator:
     def _emergency(self, t: float, state: np.ndarray, threat: float, world_bare: World) -> None:
         """The reference is predicted to collide before a new plan could help: rank the
         fallbacks from now, on this tick."""
-        pending_ok = self._pending is not None and self._pending.record.action is Action.NEW
+        pending = self._pending
+        # A NEW plan on its way (a NEW record always carries its trajectory).
+        on_way = pending.record.trajectory if pending is not None and pending.record.action is Action.NEW else None
+        pending_ok = on_way is not None
         soon = t + self._lead() + self.config.emergency_horizon
         if threat >= soon and (pending_ok or self._worker is None or self._inflight is not None):
             return
@@ -849,13 +881,14 @@ class Navigator:
             return
         if self._worker is None and threat >= soon:
             return  # the sim clock just replanned (or will next tick) in time
-        start = self._reference.translation.state(t)
+        goal, reference = self._driving()
+        start = reference.translation.state(t)
         if float(np.hypot(*(start[:2] - state[:2]))) > self.config.deviation_replan:
             start = state
-        candidates = self._candidates(t, t, start, None)
-        if pending_ok:  # waiting for the plan already on its way is a candidate too
-            pend = self._pending.record.trajectory
-            now = self._reference.translation.after(t)
+        candidates = self._candidates(goal, reference, t, t, start, None)
+        if on_way is not None:  # waiting for the plan already on its way is a candidate too
+            pend = on_way
+            now = reference.translation.after(t)
             waiting = (
                 pend.after(t)
                 if pend.t0 <= t
@@ -873,6 +906,17 @@ class Navigator:
         record = self._record(flight, PlanReply(False, ReplyStatus.EMERGENCY, None, 0.0), action, traj.shifted(t))
         self._pending = None
         self._adopt(_Pending(record, t), t)
+
+    def _driving(self) -> tuple[np.ndarray, PoseReference]:
+        """The goal and the reference in force, for the parts of a tick that drive to it.
+
+        :meth:`update` reaches them only after it has checked the goal and held a
+        reference, which from then on is only replaced (:meth:`_adopt`), never cleared.
+        """
+        goal, reference = self._goal, self._reference
+        if goal is None or reference is None:
+            raise _broken("driving with no goal or no reference in force")
+        return goal, reference
 
     def _adopt(self, pending: _Pending, t: float) -> None:
         record = pending.record
@@ -892,11 +936,14 @@ class Navigator:
         max_rate = cfg.rotation_max_rate or self.limits.max_rate
         max_accel = cfg.rotation_max_accel or self.limits.max_angular_accel
         ref = self._reference
+        if ref is None:
+            raise _broken("a plan adopted with no reference in force")
         theta0 = float(wrap_angle(ref.pose(t_e)[2]))
         omega0 = float(np.clip(ref.velocity(t_e)[2], -max_rate, max_rate))
-        if self._fallback is not None and self._goal is None:
+        goal = self._goal
+        if goal is None:  # (plans are adopted only while a goal is set)
             return ConstantHeading(theta0)
-        prof = rotation_profile(theta0, omega0, float(self._goal[2]), max_rate=max_rate, max_accel=max_accel)
+        prof = rotation_profile(theta0, omega0, float(goal[2]), max_rate=max_rate, max_accel=max_accel)
         if cfg.sync_rotation and duration > prof.duration:
             try:
                 prof = prof.stretched(duration)
@@ -1038,6 +1085,11 @@ def _warm_control(nav: Navigator, ticks: int = 40) -> None:
         gc.freeze()
 
 
+def _broken(what: str) -> RuntimeError:
+    """The error for a broken invariant of the Navigator (a bug in kinoplan, not bad input)."""
+    return RuntimeError(f"kinoplan.Navigator: internal invariant broken: {what}")
+
+
 def _until(traj: Trajectory, t_end: float) -> Trajectory:
     """``traj`` cut exactly at ``t_end`` (clamped to it)."""
     t_end = min(max(t_end, traj.t0), traj.t_end)
@@ -1063,6 +1115,7 @@ def _escape_world(world: World, start: np.ndarray, start_time: float) -> World |
             shrunk = gap - world.robot_radius - 1e-3
             if shrunk <= 0.0:
                 continue  # centres (nearly) coincide: no direction to keep clear of
-            ob = replace(ob, radius=shrunk, radius_growth=0.0)
+            if isinstance(ob, (MovingCircle, TrajectoryObstacle)):  # the runtime's own models
+                ob = replace(ob, radius=shrunk, radius_growth=0.0)
         obstacles.append(ob)
     return world.with_obstacles(obstacles) if changed else None

@@ -172,15 +172,14 @@ def observed_world(
     velocity (paper eqs. 3-4).
     """
     obstacles: list[ObstacleModel] = []
-    chase = pursuers is not None and target is not None
     turning = np.zeros(len(rows), dtype=bool)
     if accelerations is not None and len(rows):
         turning = np.hypot(accelerations[:, 0], accelerations[:, 1]) > min_accel
     for k, (x, y, vx, vy, radius) in enumerate(rows.tolist()):
-        if chase and pursuers[k]:
+        if pursuers is not None and target is not None and pursuers[k]:  # chased: needs both
             path = pursuit_path(rows[k], target, t0, horizon, step=0.2)
             obstacles.append(TrajectoryObstacle._trusted(path, radius))
-        elif turning[k]:
+        elif accelerations is not None and turning[k]:
             cap = max(math.hypot(vx, vy), 0.0 if top_speeds is None else float(top_speeds[k]))
             path = turning_path(rows[k], accelerations[k], cap)
             obstacles.append(TrajectoryObstacle._trusted(path, radius))
