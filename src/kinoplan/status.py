@@ -8,9 +8,10 @@ outcomes kinoplan reports are enum members, never free strings compared in if-ch
 * :class:`ReplyStatus` — what a planner back end of the runtime answered (``PlanReply``),
   with the runtime's own outcomes (a worker that died, a reply that was not one);
 * :class:`Retry` — which of the runtime's retries produced a reply;
-* :class:`Action` — what a plan cycle or the safety layer decided to drive.
+* :class:`Action` — what a plan cycle or the safety layer decided to drive;
+* :class:`ReplanReason` — why the runtime ran a plan cycle (``PlanRecord.reason``).
 
-The last four are :class:`enum.StrEnum`: a member *is* its text, so ``status == "SOLVED"``
+The last five are :class:`enum.StrEnum`: a member *is* its text, so ``status == "SOLVED"``
 holds, ``str()`` and f-strings give the bare text, and the records written to JSON
 (``metrics.json``, sweep rows, recordings) keep the text they always had.
 
@@ -25,13 +26,16 @@ Examples
 'BARE:SOLVED'
 >>> reply_label(ReplyStatus.EXCEPTION, error="ZeroDivisionError")
 'EXCEPTION:ZeroDivisionError'
+>>> from kinoplan.status import ReplanReason
+>>> ReplanReason.CONTACT == "contact", ReplanReason.PERIODIC.scheduled, ReplanReason.CONTACT.scheduled
+(True, True, False)
 """
 
 from __future__ import annotations
 
 import enum
 
-__all__ = ["Action", "PlanStatus", "ReplyStatus", "Retry", "StopReason", "reply_label"]
+__all__ = ["Action", "PlanStatus", "ReplanReason", "ReplyStatus", "Retry", "StopReason", "reply_label"]
 
 
 class PlanStatus(enum.Enum):
@@ -150,6 +154,41 @@ class Action(enum.StrEnum):
     BRAKE = "brake"  # brake to rest
     DODGE = "dodge"  # a maximum-acceleration swerve
     LATE = "late"  # (wall clock) the reply came too late and was dropped
+
+
+class ReplanReason(enum.StrEnum):
+    """Why the runtime ran a plan cycle (``PlanRecord.reason``; paper §III-E plans
+    periodically, the others are the runtime's event replans).
+
+    Members
+    -------
+    GOAL
+        The first cycle for a goal: after ``set_goal``, or once pushed off the goal after
+        arriving.
+    PERIODIC
+        The plan period (``OnlineConfig.plan_period``) is up.
+    CONTACT
+        The reference in force is predicted to collide within ``contact_horizon``
+        (``OnlineConfig.event_replan``).
+    DEVIATION
+        The robot is farther than ``deviation_replan`` from its reference; the plan starts
+        from the measured motion.
+    EMERGENCY
+        Not a planner cycle: the safety layer replaced a reference predicted to collide
+        before any plan could take effect (the record's status is ``EMERGENCY``).
+    """
+
+    GOAL = "goal"
+    PERIODIC = "periodic"
+    CONTACT = "contact"
+    DEVIATION = "deviation"
+    EMERGENCY = "emergency"
+
+    @property
+    def scheduled(self) -> bool:
+        """Whether the cycle is on the planning schedule (``GOAL``, ``PERIODIC``): it
+        sets the next period, and ``min_replan_interval`` never holds it back."""
+        return self is ReplanReason.PERIODIC or self is ReplanReason.GOAL
 
 
 def reply_label(status: ReplyStatus, *, retry: Retry | None = None, error: str | None = None) -> str:

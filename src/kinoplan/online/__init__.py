@@ -4,7 +4,7 @@ Observations in, body-frame commands out: the paper's concurrent planning and tr
 (§III-E) as one object any robot loop can own.
 """
 
-from ..status import ReplyStatus, Retry
+from ..status import ReplanReason, ReplyStatus, Retry
 from .config import OnlineConfig
 from .loop import EpisodeResult, run_episode
 from .navigator import Command, Navigator, NavStatus, PlanRecord
@@ -26,6 +26,7 @@ __all__ = [
     "PlanReply",
     "PlanRequest",
     "Planner",
+    "ReplanReason",
     "ReplyStatus",
     "Retry",
     "make_planner",

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..limits import RobotLimits
+from ..status import ReplanReason
 from ..world.field import Field
 from .config import OnlineConfig
 from .navigator import Navigator, NavStatus, PlanRecord
@@ -291,7 +292,7 @@ class _Runner:
         sim, nav = self.sim, self.nav
         rows: list[Any] = list(zip(*self.log)) if self.log else [[] for _ in range(6)]
         arr = [np.asarray(r, dtype=np.float64) for r in rows]
-        compute = [p.compute_ms for p in self.plans if p.reason != "emergency"]
+        compute = [p.compute_ms for p in self.plans if p.reason is not ReplanReason.EMERGENCY]
         statuses: dict[str, int] = {}
         for p in self.plans:
             statuses[p.label] = statuses.get(p.label, 0) + 1
@@ -302,7 +303,7 @@ class _Runner:
             "collisions": int(sim.contacts),
             "min_clearance": float(sim.min_clearance),
             "time_to_goal": self.reached_at,
-            "replans": sum(p.reason != "emergency" for p in self.plans),
+            "replans": sum(p.reason is not ReplanReason.EMERGENCY for p in self.plans),
             "plan_time_ms": _stats(compute),
             "control_lateness_ms": _stats(lateness),
             "update_ms": _stats(self.update_ms),

@@ -48,7 +48,7 @@ from .._validation import as_array, describe, finite_float
 from ..dynamics.rotation import rotation_profile
 from ..errors import InvalidInputError
 from ..limits import RobotLimits
-from ..status import ReplyStatus, Retry, reply_label
+from ..status import ReplanReason, ReplyStatus, Retry, reply_label
 from ..tracking.pi_tracker import PITracker
 from ..tracking.reference import ConstantHeading, PoseReference, wrap_angle
 from ..trajectory import Trajectory
@@ -118,8 +118,9 @@ class PlanRecord:
         Planner time (wall clock: request to reply).
     action : Action
         What was adopted: a NEW plan, or a fallback (KEEP, PARTIAL, BRAKE, DODGE), or LATE.
-    reason : str
-        Why it ran: ``"periodic"``, ``"contact"``, ``"deviation"``, ``"start"``, ``"goal"``.
+    reason : ReplanReason
+        Why it ran (``GOAL``, ``PERIODIC``, ``CONTACT``, ``DEVIATION``, ``EMERGENCY``); a
+        ``str`` enum, so ``reason == "contact"`` holds.
     trajectory : Trajectory or None
         The translation adopted (caller's time base), if any.
     obstacles : (K, 5) array
@@ -140,7 +141,7 @@ class PlanRecord:
     status: ReplyStatus
     compute_ms: float
     action: Action
-    reason: str
+    reason: ReplanReason
     trajectory: Trajectory | None
     obstacles: np.ndarray
     pursuers: np.ndarray
@@ -165,7 +166,7 @@ class _Pending:
 class _InFlight:
     t_snapshot: float
     t_effect: float
-    reason: str
+    reason: ReplanReason
     start: np.ndarray
     request: PlanRequest | None  # None for an emergency cycle, which asks no planner
     obstacles: np.ndarray
@@ -568,7 +569,7 @@ class Navigator:
         self._check_arrival(goal, pose, velocity)
 
         world_bare: World | None = None
-        reason = None
+        reason: ReplanReason | None = None
         threat = math.inf
         if self.config.event_replan or self.config.evasion:
             world_bare = self._world(t)
@@ -577,18 +578,16 @@ class Navigator:
             float(np.hypot(*(state[:2] - self._reference.translation.state(t)[:2]))) > self.config.deviation_replan
         )
         if not self._arrived and t >= self._next_periodic - 1e-9:
-            reason = "periodic" if self._next_periodic > -math.inf else "goal"
+            reason = ReplanReason.PERIODIC if self._next_periodic > -math.inf else ReplanReason.GOAL
         elif self.config.event_replan and threat < t + self.config.contact_horizon:
-            reason = "contact"
+            reason = ReplanReason.CONTACT
         elif deviated and not self._arrived:
-            reason = "deviation"
-        if reason is not None and (
-            reason in ("periodic", "goal") or t - self._last_request >= self.config.min_replan_interval
-        ):
+            reason = ReplanReason.DEVIATION
+        if reason is not None and (reason.scheduled or t - self._last_request >= self.config.min_replan_interval):
             if world_bare is None:
                 world_bare = self._world(t)
             self._plan(t, state, reason, deviated, world_bare, goal, self._reference)
-            if reason == "contact":
+            if reason is ReplanReason.CONTACT:
                 self.counters["events"] += 1
         if self.config.evasion and threat < math.inf and world_bare is not None:  # threat: judged in world_bare
             self._emergency(t, state, threat, world_bare)
@@ -711,7 +710,7 @@ class Navigator:
         self,
         t: float,
         state: np.ndarray,
-        reason: str,
+        reason: ReplanReason,
         deviated: bool,
         world_bare: World,
         goal: np.ndarray,
@@ -720,7 +719,7 @@ class Navigator:
         """Plan (sim clock) or request a plan (wall clock) towards ``goal`` from the state
         that ``reference``, the one in force, predicts for the effect time."""
         cfg = self.config
-        if reason in ("periodic", "goal"):
+        if reason.scheduled:
             base = t if self._next_periodic == -math.inf else self._next_periodic
             self._next_periodic = max(base + cfg.plan_period, t + 0.5 * cfg.plan_period)
         if self._worker is not None and (self._inflight is not None or not self._worker.ready):
@@ -902,7 +901,8 @@ class Navigator:
         if action in (Action.KEEP, Action.NEW):
             return
         self.counters["emergencies"] += 1
-        flight = _InFlight(t, t, "emergency", start, None, self._rows.copy(), self._pursuers.copy(), world_bare)
+        rows, pursuers = self._rows.copy(), self._pursuers.copy()
+        flight = _InFlight(t, t, ReplanReason.EMERGENCY, start, None, rows, pursuers, world_bare)
         record = self._record(flight, PlanReply(False, ReplyStatus.EMERGENCY, None, 0.0), action, traj.shifted(t))
         self._pending = None
         self._adopt(_Pending(record, t), t)
