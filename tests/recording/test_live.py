@@ -147,3 +147,42 @@ def test_simulate_live_streams_tick_by_tick(tmp_path, capsys):
     counts = {summary.channels[c].topic: n for c, n in summary.statistics.channel_message_counts.items()}
     assert counts["/tracking"] == counts["/robot"] == 60  # one second at 60 Hz
     assert counts["/field"] == 1 and counts["/plan_cycles"] > 0
+
+
+def test_an_interrupted_live_episode_still_finishes_the_file_and_stops_the_server(tmp_path, capsys, monkeypatch):
+    """Ctrl-C half a second into ``kinoplan simulate --live --record``: the stream is closed
+    on the way out (TickStream.closing_on_error): the ticks so far are in a finished MCAP
+    file and nothing listens on the port any more."""
+    import re
+    import socket
+
+    from mcap.reader import make_reader
+
+    import kinoplan.experiments.episode as episode_module
+    from kinoplan.cli import main
+
+    real = episode_module.episode
+
+    def interrupted(**kwargs):
+        stream = kwargs["on_tick"]
+
+        def on_tick(tick):
+            stream(tick)
+            if tick.t >= 0.5 - 1e-9:
+                raise KeyboardInterrupt
+
+        return real(**{**kwargs, "on_tick": on_tick})
+
+    monkeypatch.setattr(episode_module, "episode", interrupted)
+    path = tmp_path / "cut.mcap"
+    args = ["simulate", "--seed", "2", "--obstacles", "2", "--live", "--port", "0", "--record", str(path)]
+    assert main([*args, "--out", str(tmp_path)]) == 130
+    out = capsys.readouterr().out
+    port = int(re.search(r"ws://127\.0\.0\.1:(\d+)", out).group(1))
+    with open(path, "rb") as fh:
+        summary = make_reader(fh).get_summary()  # None for a file that was never finished
+    assert summary is not None
+    counts = {summary.channels[c].topic: n for c, n in summary.statistics.channel_message_counts.items()}
+    assert counts["/tracking"] == counts["/robot"] == 31  # t = 0, 1/60, ..., 0.5: held ones flushed too
+    with pytest.raises(ConnectionRefusedError), socket.create_connection(("127.0.0.1", port), timeout=5):
+        pass

@@ -25,7 +25,16 @@ from pathlib import Path
 from ..errors import InvalidInputError
 from ..online.config import OnlineConfig
 from ..sim import paper_config
-from .episode import _Progress, episode, episode_goal, record_outputs, start_live, summary_line, write_outputs
+from .episode import (
+    _Progress,
+    closing_on_error,
+    episode,
+    episode_goal,
+    record_outputs,
+    start_live,
+    summary_line,
+    write_outputs,
+)
 from .simulators import rendered_frames
 
 __all__ = ["run"]
@@ -64,20 +73,17 @@ def run(
     live = start_live(recording, clock=clock, robot_radius=paper_config().robot_radius, goal=episode_goal())
     tick = time.perf_counter()
     try:
-        result = episode(
-            seed=seed,
-            planner="kinoplan",
-            clock=clock,
-            sections=sections,
-            keep_tree=True,
-            progress=bar,
-            simulator=sim,
-            on_tick=live,
-        )
-    except BaseException:
-        if live is not None:
-            live.close()
-        raise
+        with closing_on_error(live):
+            result = episode(
+                seed=seed,
+                planner="kinoplan",
+                clock=clock,
+                sections=sections,
+                keep_tree=True,
+                progress=bar,
+                simulator=sim,
+                on_tick=live,
+            )
     finally:
         bar.close()
     wall = time.perf_counter() - tick

@@ -10,12 +10,14 @@ keys are refused.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -25,7 +27,19 @@ from ..sim import PAPER_GOAL, paper_config
 from . import settings
 from .simulators import make_simulator, simulator_metrics
 
-__all__ = ["episode", "episode_goal", "load_config", "record_outputs", "run_cli", "start_live", "write_outputs"]
+if TYPE_CHECKING:
+    from ..recording import TickStream
+
+__all__ = [
+    "closing_on_error",
+    "episode",
+    "episode_goal",
+    "load_config",
+    "record_outputs",
+    "run_cli",
+    "start_live",
+    "write_outputs",
+]
 
 
 def load_config(path: str | Path | None) -> dict:
@@ -140,6 +154,14 @@ def start_live(recording: dict | None, *, clock: str, robot_radius: float = 0.25
     return TickStream(rec, goal=goal, realtime=clock == "sim")
 
 
+def closing_on_error(live: TickStream | None) -> contextlib.AbstractContextManager:
+    """``with closing_on_error(live): episode(..., on_tick=live)``: when the episode fails
+    or is interrupted, :func:`start_live`'s stream is closed (file finished, server
+    stopped) before the error propagates (:meth:`~kinoplan.recording.TickStream.closing_on_error`);
+    without ``--live`` (``live`` is ``None``) nothing is done."""
+    return contextlib.nullcontext() if live is None else live.closing_on_error()
+
+
 def record_outputs(result: EpisodeResult, recording: dict, episode_wall_s: float, live=None) -> list[Path]:
     """``--record FILE.mcap`` / ``--live``: report what recording cost against the
     episode's wall time, and return the file written.
@@ -245,19 +267,16 @@ def run_cli(args, resolved: settings.Settings | None = None) -> dict:
     live = start_live(recording, clock=online.clock, robot_radius=radius, goal=episode_goal())
     tick = time.perf_counter()
     try:
-        result = episode(
-            seed=args.seed,
-            planner=args.planner,
-            sections=sections,
-            progress=bar,
-            keep_tree=recording is not None,
-            simulator=sim,
-            on_tick=live,
-        )
-    except BaseException:
-        if live is not None:
-            live.close()
-        raise
+        with closing_on_error(live):
+            result = episode(
+                seed=args.seed,
+                planner=args.planner,
+                sections=sections,
+                progress=bar,
+                keep_tree=recording is not None,
+                simulator=sim,
+                on_tick=live,
+            )
     finally:
         bar.close()
     wall = time.perf_counter() - tick

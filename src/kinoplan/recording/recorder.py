@@ -37,10 +37,12 @@ message object is built per vector, colour or point.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import sys
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -836,9 +838,40 @@ class TickStream:
             self.recorder._log_ticks(pending)
 
     def close(self) -> None:
-        """:meth:`flush`, then close the recorder."""
-        self.flush()
-        self.recorder.close()
+        """:meth:`flush`, then close the recorder (also when the flush fails)."""
+        try:
+            self.flush()
+        finally:
+            self.recorder.close()
+
+    @contextlib.contextmanager
+    def closing_on_error(self) -> Iterator[TickStream]:
+        """A block after which the stream is closed if it raised (an error, Ctrl-C):
+        what it holds is logged, the file finished and the live server stopped before
+        the exception propagates. On success the stream stays open, for the caller to
+        flush and finish (a viewer keeps the last frame until then).
+
+        Examples
+        --------
+        >>> from kinoplan.recording import Recorder, TickStream
+        >>> stream = TickStream(Recorder(live=True, port=0))   # a server on a free port
+        >>> with stream.closing_on_error():
+        ...     pass                                # the episode ran: still serving
+        >>> stream.recorder.port is not None
+        True
+        >>> try:
+        ...     with stream.closing_on_error():
+        ...         raise KeyboardInterrupt         # the episode, interrupted
+        ... except KeyboardInterrupt:
+        ...     pass
+        >>> stream.recorder.port is None            # the server was stopped
+        True
+        """
+        try:
+            yield self
+        except BaseException:
+            self.close()
+            raise
 
 
 def record_episode(
