@@ -59,7 +59,7 @@ def test_block_bounds_never_exceed_the_cost_of_a_state_in_the_block(r):
             assert index.bkey2[b] <= best_from * (1 + 1e-9) + 1e-12
             for backward, best in ((True, best_to), (False, best_from)):
                 limit = rng.choice([math.inf, 0.5 * best, 2.0 * best])
-                v = K.box_bound(index, b, x, backward, r, limit)
+                v = K.box_bound(index.bbox, index.tau, b, x, backward, r, limit)
                 assert v <= best * (1 + 1e-9) + 1e-12  # a bound whatever the limit
 
 

@@ -41,7 +41,7 @@ from .limits import edge_max_control, edge_max_speed, fit_durations
 #: that elsewhere both solvers keep returning the same root to rounding.
 FIFTH_MARGIN = 1e-12
 
-__all__ = ["DoubleIntegrator", "cost_at", "cost_at_pair", "solve_pair", "solve_tau"]
+__all__ = ["DoubleIntegrator", "cost_at", "cost_at_pair", "solve_pair", "solve_scalars", "solve_tau"]
 
 
 def _invariants(x0: np.ndarray, x1: np.ndarray):
@@ -127,9 +127,16 @@ def solve_pair(x0, x1, r):
     Mirrors :func:`solve_tau` exactly (same candidates, same polishing); the tests check
     that the two agree over many random pairs.
     """
-    dpx = x1[0] - x0[0]
-    dpy = x1[1] - x0[1]
-    v0x, v0y, v1x, v1y = x0[2], x0[3], x1[2], x1[3]
+    return solve_scalars(x1[0] - x0[0], x1[1] - x0[1], x0[2], x0[3], x1[2], x1[3], r)
+
+
+@njit
+def solve_scalars(dpx, dpy, v0x, v0y, v1x, v1y, r):
+    """:func:`solve_pair` from the position step ``x1 - x0`` and the two velocities.
+
+    The planner's neighbour search calls it on rows of its node array: passing scalars
+    instead of a row view spares the compiled loop a reference-count update per solve.
+    """
     a = dpx * dpx + dpy * dpy
     b = dpx * (v0x + v1x) + dpy * (v0y + v1y)
     q = v0x * v0x + v0y * v0y + v0x * v1x + v0y * v1y + v1x * v1x + v1y * v1y

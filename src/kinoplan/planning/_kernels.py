@@ -69,7 +69,7 @@ import numpy as np
 
 from .._cubic import hermite_into
 from .._jit import njit
-from ..dynamics.double_integrator import cost_at_pair, solve_pair
+from ..dynamics.double_integrator import cost_at_pair, solve_pair, solve_scalars
 from ..dynamics.limits import fit_duration
 from ..world.collision import edge_first_contact
 
@@ -464,6 +464,10 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
     """
     keys = scratch.keys
     guess = tree.guess
+    counters = tree.counters
+    xs = tree.xs
+    sidx = scratch.idx
+    taus = scratch.taus
     count = 0
     m = n - first
     cut = guess[g] * GUESS_MARGIN
@@ -472,7 +476,7 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
         for i in range(first, n):
             if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
                 continue
-            count = _solve_into(tree, scratch, i, x, backward, r, k, count)
+            count = _solve_into(xs, i, x, backward, r, k, count, keys, sidx, taus, counters)
     else:
         lo = 0.0
         for _ in range(GUESS_ROUNDS):
@@ -485,7 +489,7 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
             # Still short of the k-th best: the nodes left out, unordered.
             for i in range(first, n):
                 if not lb[i] < lo and not (count == k and lb[i] * LB_SLACK >= keys[k - 1]):
-                    count = _solve_into(tree, scratch, i, x, backward, r, k, count)
+                    count = _solve_into(xs, i, x, backward, r, k, count, keys, sidx, taus, counters)
     if count == k:
         guess[g] = keys[k - 1]
     return count
@@ -496,6 +500,10 @@ def _nearest_band(tree, scratch, first, n, x, backward, r, k, lb, lo, hi, count)
     """One round of :func:`nearest`: the nodes with ``lo <= lb < hi``, counting-sorted
     into :data:`N_BUCKETS` buckets of the bound and solved bucket by bucket."""
     keys = scratch.keys
+    counters = tree.counters
+    xs = tree.xs
+    sidx = scratch.idx
+    taus = scratch.taus
     order = scratch.order
     cand = scratch.cand
     bucket = scratch.bucket
@@ -527,7 +535,7 @@ def _nearest_band(tree, scratch, first, n, x, backward, r, k, lb, lo, hi, count)
             i = order[j]
             if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
                 continue
-            count = _solve_into(tree, scratch, i, x, backward, r, k, count)
+            count = _solve_into(xs, i, x, backward, r, k, count, keys, sidx, taus, counters)
         start = bucket[b]
     return count
 
@@ -703,9 +711,10 @@ def _interval_bound(ta, tb, dlx, dhx, dly, dhy, mlx, mhx, mly, mhy, av, ae):
     return ta + (av + ae * (gx * gx + gy * gy) / (tb * tb)) / tb
 
 
-@njit(inline="always")
-def box_bound(index, j, x, backward, r, limit):
-    r"""Lower bound on ``c*`` between every state in the box of block ``j`` and ``x``
+@njit
+def box_bound(box, tau, j, x, backward, r, limit):
+    r"""Lower bound on ``c*`` between every state in the box of block ``j`` (column ``j``
+    of ``Index.bbox``, given as ``box``; ``tau`` is ``Index.tau``) and ``x``
     (``backward``: from the box to ``x``), tight below ``limit`` (above it, it may be
     looser, but is still a lower bound).
 
@@ -724,8 +733,6 @@ def box_bound(index, j, x, backward, r, limit):
     where its own bound is below both. It follows the shear of the cost ball (a node far off but driving towards
     ``x`` is near in cost), which a bound in ``|Δp|`` and ``|Δv|`` alone cannot.
     """
-    box = index.bbox
-    tau = index.tau
     gvx = _gap(box[2, j], box[6, j], x[2])
     gvy = _gap(box[3, j], box[7, j], x[3])
     av = r * (gvx * gvx + gvy * gvy)
@@ -766,7 +773,7 @@ def box_bound(index, j, x, backward, r, limit):
     return ta if ta < best else best
 
 
-@njit(inline="always")
+@njit
 def _heap_push(keys, items, size, key, item):
     """Push ``item`` with ``key`` onto the binary min-heap of ``size`` entries."""
     j = size
@@ -782,7 +789,7 @@ def _heap_push(keys, items, size, key, item):
     return size + 1
 
 
-@njit(inline="always")
+@njit
 def _heap_pop(keys, items, size):
     """Remove the smallest entry of the min-heap of ``size`` entries; returns the new size."""
     size -= 1
@@ -821,7 +828,12 @@ def nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g, lb):
     ``taus`` and returns the count.
     """
     keys = scratch.keys
+    xs = tree.xs
+    sidx = scratch.idx
+    taus = scratch.taus
     hk = index.heap_key
+    bbox = index.bbox
+    itau = index.tau
     hi_ = index.heap_item
     counters = tree.counters
     pxt = index.pxt
@@ -866,14 +878,14 @@ def nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g, lb):
             item = hi_[0]
             size = _heap_pop(hk, hi_, size)
             if item < 0:
-                count = _solve_into(tree, scratch, -item - 1, x, backward, r, k, count)
+                count = _solve_into(xs, -item - 1, x, backward, r, k, count, keys, sidx, taus, counters)
                 if count == k:
                     thr = keys[k - 1] * inv_slack
             elif item < nb:
                 counters[INDEX_BOXES] += 1
                 # Limited at the cut too: a block above it waits in the queue for a
                 # later round with the (valid) bound found so far.
-                b = box_bound(index, item, x, backward, r, thr if thr < cut else cut)
+                b = box_bound(bbox, itau, item, x, backward, r, thr if thr < cut else cut)
                 if b < thr:
                     size = _heap_push(hk, hi_, size, b, nb + item)
             elif item < 2 * nb:
@@ -927,19 +939,20 @@ def _neighbors(tree, scratch, index, first, n, x, backward, fp, k, g, lb):
     return nearest(tree, scratch, first, n, x, backward, r, k, lb, g)
 
 
-# Inlined, like edge_is_free: the records would cost a reference-count update per array
-# on every call, and this runs ~100 times per query.
+# Arrays and scalars only, no records and no row views: inlined, a record or a view costs
+# a reference-count update per array on every call (plain arrays cost none), and this
+# runs ~100 times per query.
 @njit(inline="always")
-def _solve_into(tree, scratch, i, x, backward, r, k, count):
-    """Exact ``c*`` between node ``i`` and ``x`` into the top-``k`` lists."""
+def _solve_into(xs, i, x, backward, r, k, count, keys, idx, taus, counters):
+    """Exact ``c*`` between node ``i`` (row of ``xs``) and ``x`` into the top-``k`` lists."""
     if backward:
-        tau, c = solve_pair(tree.xs[i], x, r)
+        tau, c = solve_scalars(x[0] - xs[i, 0], x[1] - xs[i, 1], xs[i, 2], xs[i, 3], x[2], x[3], r)
     else:
-        tau, c = solve_pair(x, tree.xs[i], r)
-    tree.counters[SOLVES] += 1
+        tau, c = solve_scalars(xs[i, 0] - x[0], xs[i, 1] - x[1], x[2], x[3], xs[i, 2], xs[i, 3], r)
+    counters[SOLVES] += 1
     if tau < MIN_EDGE_DURATION:
         return count
-    return _insert_sorted(scratch.keys, scratch.idx, scratch.taus, count, k, c, i, tau)
+    return _insert_sorted(keys, idx, taus, count, k, c, i, tau)
 
 
 @njit
