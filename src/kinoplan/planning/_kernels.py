@@ -45,9 +45,10 @@ across ``Δp`` (``D = |Δp|``, ``b = max(0, v̄·Δp/D)``, ``p = |v̄ × Δp|/D`
           + 2\sqrt{(1 - w)\, r\, (|\Delta v|^2 + 12 p^2)} \right]
 
 It is exact for rest-to-rest moves and within ~6 % of ``c*`` for the median pair of
-sampled states. The vectorised pass (:func:`lower_bounds`) costs ~9 ns per node for
-both directions (of the two, one has ``b = 0``, whose terms need no division), against
-~150 ns per exact quartic solve (``solve_pair``); at 1000 nodes it leaves ~50 exact
+sampled states. The vectorised pass (:func:`lower_bounds`) costs ~6.5 ns per node for
+both directions (of the two, one has ``b = 0``, whose time terms are multiples of
+``sqrt(D)``; the other's are written without a division), against ~120 ns per exact
+quartic solve (``solve_pair``); at 1000 nodes it leaves ~50 exact
 solves per neighbour query instead of 1000.
 
 Neighbour queries visit the nodes whose bound is below a cut (from the previous query's
@@ -345,7 +346,8 @@ def cost_lower_bound(x0, x1, sqrt_r, a_coef):
         w = 0.25 * (m + 1)
         bw = b / w
         aw = a_coef / (w * math.sqrt(w))
-        lb = 2.0 * d / (bw + math.sqrt(bw * bw + 4.0 * aw * d)) + s * math.sqrt(1.0 - w)
+        # 2D / (bw + sqrt(bw² + 4 aw D)), without the division (as in bounds_span)
+        lb = (math.sqrt(bw * bw + 4.0 * aw * d) - bw) / (2.0 * aw) + s * math.sqrt(1.0 - w)
         if lb > best:
             best = lb
     return best
@@ -405,6 +407,10 @@ def bounds_span(xt, lo, hi, x, sqrt_r, a_coef, lb_to, lb_from):
     c2 = 2.0 / math.sqrt(a2)
     c3 = 2.0 / math.sqrt(a3)
     c4 = 2.0 / math.sqrt(a4)
+    i1 = 2.0 / a1
+    i2 = 2.0 / a2
+    i3 = 2.0 / a3
+    i4 = 2.0 / a4
     for i in range(lo, hi):
         dpx = x1 - X[i]
         dpy = y1 - Y[i]
@@ -417,20 +423,22 @@ def bounds_span(xt, lo, hi, x, sqrt_r, a_coef, lb_to, lb_from):
         bs = (vbx * dpx + vby * dpy) * inv
         perp = (vbx * dpy - vby * dpx) * inv
         s = tsr * math.sqrt(dvx * dvx + dvy * dvy + 12.0 * perp * perp)
-        dd = 2.0 * d
-        # One direction has b = |bs|, the other b = 0 (b = max(±bs, 0)).
+        # One direction has b = |bs|, the other b = 0 (b = max(±bs, 0)). The time terms
+        # 2D / (bw + sqrt(bw² + a d)) are written without a division, as
+        # (2 / a)(sqrt(bw² + a d) - bw) (the same number; where the difference cancels,
+        # its error is ~1e-16 absolute, far inside LB_SLACK at the costs compared).
         b = abs(bs)
         best = s
         bw = 4.0 * b
-        v = dd / (bw + math.sqrt(bw * bw + a1 * d) + TINY) + s * s1
+        v = i1 * (math.sqrt(bw * bw + a1 * d) - bw) + s * s1
         best = v if v > best else best
         bw = 2.0 * b
-        v = dd / (bw + math.sqrt(bw * bw + a2 * d) + TINY) + s * s2
+        v = i2 * (math.sqrt(bw * bw + a2 * d) - bw) + s * s2
         best = v if v > best else best
         bw = b * (4.0 / 3.0)
-        v = dd / (bw + math.sqrt(bw * bw + a3 * d) + TINY) + s * s3
+        v = i3 * (math.sqrt(bw * bw + a3 * d) - bw) + s * s3
         best = v if v > best else best
-        v = dd / (b + math.sqrt(b * b + a4 * d) + TINY)
+        v = i4 * (math.sqrt(b * b + a4 * d) - b)
         best = v if v > best else best
         rd = math.sqrt(d)
         best0 = s
@@ -480,7 +488,10 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
     else:
         lo = 0.0
         for _ in range(GUESS_ROUNDS):
-            count = _nearest_band(tree, scratch, first, n, x, backward, r, k, lb, lo, cut, count)
+            count = _nearest_band(
+                xs, counters, keys, sidx, taus, scratch.order, scratch.cand, scratch.bucket,
+                first, n, x, backward, r, k, lb, lo, cut, count,
+            )  # fmt: skip
             if count == k and keys[k - 1] <= cut * LB_SLACK:
                 break  # every node left has a bound, and so a cost, above the k-th best
             lo = cut
@@ -496,17 +507,13 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
 
 
 @njit
-def _nearest_band(tree, scratch, first, n, x, backward, r, k, lb, lo, hi, count):
+def _nearest_band(xs, counters, keys, sidx, taus, order, cand, bucket, first, n, x, backward, r, k, lb, lo, hi, count):
     """One round of :func:`nearest`: the nodes with ``lo <= lb < hi``, counting-sorted
-    into :data:`N_BUCKETS` buckets of the bound and solved bucket by bucket."""
-    keys = scratch.keys
-    counters = tree.counters
-    xs = tree.xs
-    sidx = scratch.idx
-    taus = scratch.taus
-    order = scratch.order
-    cand = scratch.cand
-    bucket = scratch.bucket
+    into :data:`N_BUCKETS` buckets of the bound and solved bucket by bucket.
+
+    Arrays, not records (the tree's ``xs`` and ``counters``, the scratch lists and sort
+    arrays): Numba counts a reference to every field of a record argument on each call.
+    """
     c = 0
     for i in range(first, n):
         v = lb[i]
