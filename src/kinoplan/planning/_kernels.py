@@ -117,11 +117,12 @@ NEED_SPACE = 3
 
 #: Trees of more than this many nodes answer neighbour queries through the
 #: :class:`Index` (:func:`nearest_indexed`); smaller ones by the linear bound pass
-#: (:func:`lower_bounds`, :func:`nearest`), which is as fast or faster there (measured on
-#: the planner benchmark: per query about equal at 10 000 nodes; a 30 000-node plan 6 %
-#: faster with the index, 9.1 s against 9.7 s of CPU on a loaded machine). Both are exact,
-#: so the switch changes no plan. The driver passes it in ``fp[FP_INDEX_FROM]``.
-INDEX_MIN_NODES = 8192
+#: (:func:`lower_bounds`, :func:`nearest`), which is faster there. Measured per query pair
+#: (parents and children of one uniform sample) on the planner benchmark's trees, after
+#: the linear pass lost its divisions (6.5 ns per node): 114 against 194 us at 10 000
+#: nodes, 358 against 372 us at 30 000 (CPU time, one core). Both are exact, so the
+#: switch changes no plan. The driver passes it in ``fp[FP_INDEX_FROM]``.
+INDEX_MIN_NODES = 32768
 
 #: States per block of the :class:`Index` [-]: small blocks have tight boxes, large ones
 #: make the coarse pass over all blocks (:func:`block_bounds`) short.
@@ -470,12 +471,16 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
     guess was low), the nodes left out are tried too. Fills ``scratch.keys`` (edge costs,
     ascending), ``idx``, ``taus`` and returns the count.
     """
-    keys = scratch.keys
-    guess = tree.guess
-    counters = tree.counters
-    xs = tree.xs
-    sidx = scratch.idx
-    taus = scratch.taus
+    return _nearest_linear(
+        tree.xs, tree.counters, tree.guess, scratch.keys, scratch.idx, scratch.taus,
+        scratch.order, scratch.cand, scratch.bucket, first, n, x, backward, r, k, lb, g,
+    )  # fmt: skip
+
+
+@njit
+def _nearest_linear(xs, counters, guess, keys, sidx, taus, order, cand, bucket, first, n, x, backward, r, k, lb, g):
+    """:func:`nearest` on the tree's and the scratch's arrays (not records: Numba counts a
+    reference to every field of a record argument on each call, twice per iteration)."""
     count = 0
     m = n - first
     cut = guess[g] * GUESS_MARGIN
@@ -489,9 +494,8 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
         lo = 0.0
         for _ in range(GUESS_ROUNDS):
             count = _nearest_band(
-                xs, counters, keys, sidx, taus, scratch.order, scratch.cand, scratch.bucket,
-                first, n, x, backward, r, k, lb, lo, cut, count,
-            )  # fmt: skip
+                xs, counters, keys, sidx, taus, order, cand, bucket, first, n, x, backward, r, k, lb, lo, cut, count
+            )
             if count == k and keys[k - 1] <= cut * LB_SLACK:
                 break  # every node left has a bound, and so a cost, above the k-th best
             lo = cut
@@ -943,7 +947,10 @@ def _neighbors(tree, scratch, index, first, n, x, backward, fp, k, g, lb):
     r = fp[FP_R]
     if n > fp[FP_INDEX_FROM]:
         return nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g, lb)
-    return nearest(tree, scratch, first, n, x, backward, r, k, lb, g)
+    return _nearest_linear(
+        tree.xs, tree.counters, tree.guess, scratch.keys, scratch.idx, scratch.taus,
+        scratch.order, scratch.cand, scratch.bucket, first, n, x, backward, r, k, lb, g,
+    )  # fmt: skip
 
 
 # Arrays and scalars only, no records and no row views: inlined, a record or a view costs
