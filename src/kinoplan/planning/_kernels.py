@@ -489,7 +489,8 @@ def _nearest_linear(xs, counters, guess, keys, sidx, taus, order, cand, bucket, 
         for i in range(first, n):
             if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
                 continue
-            count = _solve_into(xs, i, x, backward, r, k, count, keys, sidx, taus, counters)
+            tau, c = _solve_row(xs, i, x, backward, r)
+            count = _keep(keys, sidx, taus, counters, count, k, c, i, tau)
     else:
         lo = 0.0
         for _ in range(GUESS_ROUNDS):
@@ -504,7 +505,8 @@ def _nearest_linear(xs, counters, guess, keys, sidx, taus, order, cand, bucket, 
             # Still short of the k-th best: the nodes left out, unordered.
             for i in range(first, n):
                 if not lb[i] < lo and not (count == k and lb[i] * LB_SLACK >= keys[k - 1]):
-                    count = _solve_into(xs, i, x, backward, r, k, count, keys, sidx, taus, counters)
+                    tau, c = _solve_row(xs, i, x, backward, r)
+                    count = _keep(keys, sidx, taus, counters, count, k, c, i, tau)
     if count == k:
         guess[g] = keys[k - 1]
     return count
@@ -546,7 +548,8 @@ def _nearest_band(xs, counters, keys, sidx, taus, order, cand, bucket, first, n,
             i = order[j]
             if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
                 continue
-            count = _solve_into(xs, i, x, backward, r, k, count, keys, sidx, taus, counters)
+            tau, c = _solve_row(xs, i, x, backward, r)
+            count = _keep(keys, sidx, taus, counters, count, k, c, i, tau)
         start = bucket[b]
     return count
 
@@ -889,7 +892,8 @@ def nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g, lb):
             item = hi_[0]
             size = _heap_pop(hk, hi_, size)
             if item < 0:
-                count = _solve_into(xs, -item - 1, x, backward, r, k, count, keys, sidx, taus, counters)
+                tau, c = _solve_row(xs, -item - 1, x, backward, r)
+                count = _keep(keys, sidx, taus, counters, count, k, c, -item - 1, tau)
                 if count == k:
                     thr = keys[k - 1] * inv_slack
             elif item < nb:
@@ -953,16 +957,22 @@ def _neighbors(tree, scratch, index, first, n, x, backward, fp, k, g, lb):
     )  # fmt: skip
 
 
-# Arrays and scalars only, no records and no row views: inlined, a record or a view costs
-# a reference-count update per array on every call (plain arrays cost none), and this
-# runs ~100 times per query.
-@njit(inline="always")
-def _solve_into(xs, i, x, backward, r, k, count, keys, idx, taus, counters):
-    """Exact ``c*`` between node ``i`` (row of ``xs``) and ``x`` into the top-``k`` lists."""
+# The exact solve and the top-k insertion are two calls, on plain arrays and scalars:
+# an array that is live across a call which may raise (the solve) gets a reference-count
+# update around it, and a record or a row view one per field; this runs ~100 times per
+# query.
+@njit
+def _solve_row(xs, i, x, backward, r):
+    """``(tau*, c*)`` between node ``i`` (row of ``xs``) and ``x``, in the query's direction."""
     if backward:
-        tau, c = solve_scalars(x[0] - xs[i, 0], x[1] - xs[i, 1], xs[i, 2], xs[i, 3], x[2], x[3], r)
-    else:
-        tau, c = solve_scalars(xs[i, 0] - x[0], xs[i, 1] - x[1], x[2], x[3], xs[i, 2], xs[i, 3], r)
+        return solve_scalars(x[0] - xs[i, 0], x[1] - xs[i, 1], xs[i, 2], xs[i, 3], x[2], x[3], r)
+    return solve_scalars(xs[i, 0] - x[0], xs[i, 1] - x[1], x[2], x[3], xs[i, 2], xs[i, 3], r)
+
+
+@njit
+def _keep(keys, idx, taus, counters, count, k, c, i, tau):
+    """Count one exact solve and insert its edge into the top-``k`` lists (an edge shorter
+    than :data:`MIN_EDGE_DURATION` joins equal states and is left out)."""
     counters[SOLVES] += 1
     if tau < MIN_EDGE_DURATION:
         return count
