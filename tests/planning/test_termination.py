@@ -176,3 +176,30 @@ def test_a_subclass_is_a_condition(warm_planner):
     result = kp.plan(world, start, goal, cfg, rng=7, termination=term)
     assert result.stats.stopped_by is StopReason.NODES and 40 <= result.stats.iterations < 400
     assert repr(term) == "Termination(_AfterNodes | iterations(400))"
+
+
+def test_without_a_condition_the_loop_runs_unchunked_to_the_same_tree(warm_planner, monkeypatch):
+    # No caller's condition: the compiled loop returns only for more samples (blocks of
+    # 256); a condition that never holds polls every 8 iterations. Same tree either way.
+    from kinoplan.planning import rrt_star
+
+    calls = []
+    grow = rrt_star.K.grow
+
+    def counted(*args):
+        calls.append(args[-1])
+        return grow(*args)
+
+    monkeypatch.setattr(rrt_star.K, "grow", counted)
+    world, start, goal = _world()
+    cfg = kp.PlannerConfig(tree_size=400, try_direct=False, chunk_iterations=8)
+    free = kp.plan(world, start, goal, cfg, rng=3)
+    n_free = len(calls)
+    polled = kp.plan(world, start, goal, cfg, rng=3, termination=kp.Termination.time(1e6))
+    n_polled = len(calls) - n_free
+    iterations = free.stats.iterations
+    assert iterations == polled.stats.iterations > 400
+    assert n_free <= iterations // 256 + 2 < iterations // 8 <= n_polled
+    np.testing.assert_array_equal(free.tree.states, polled.tree.states)
+    np.testing.assert_array_equal(free.tree.parents, polled.tree.parents)
+    assert free.cost == polled.cost

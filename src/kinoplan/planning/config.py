@@ -91,9 +91,11 @@ class PlannerConfig:
         for worlds where most samples are rejected. ``None`` (default): ``30 · tree_size
         + 200``, far above the ~1.3 · tree_size a typical field needs.
     chunk_iterations : int
-        Iterations per call of the compiled loop [-]; termination (clock, cancel) is
-        checked between calls. Default 32: about 0.1 to 1 ms of work, so a time budget
-        overshoots by well under a millisecond while the ~10 µs cost of a call stays small.
+        Iterations per call of the compiled loop [-] when :func:`~kinoplan.plan` is given a
+        ``termination``, which is checked between calls (without one, the loop runs to the
+        tree size or the iteration cap in one call). Default 32: about 0.1 to 1 ms of work,
+        so a time budget overshoots by well under a millisecond while the ~10 µs cost of a
+        call stays small.
     """
 
     tree_size: int = 75

@@ -388,7 +388,9 @@ class _Run:
             reason, poll = stop.check(progress)
             if reason is not None:
                 return reason
-            chunk = cfg.chunk_iterations
+            # Without a caller's condition nothing needs the clock: the compiled loop runs
+            # to the tree size or the iteration cap in one call (the same iterations).
+            chunk = cfg.chunk_iterations if termination is not None else 1 << 62
             if poll is not None:  # never None: the iteration cap is part of the condition
                 chunk = min(chunk, poll - progress.iterations)
             code = K.grow(
