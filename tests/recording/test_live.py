@@ -12,6 +12,7 @@ import asyncio
 import json
 import os
 import threading
+import time
 
 import pytest
 
@@ -184,5 +185,13 @@ def test_an_interrupted_live_episode_still_finishes_the_file_and_stops_the_serve
     assert summary is not None
     counts = {summary.channels[c].topic: n for c, n in summary.statistics.channel_message_counts.items()}
     assert counts["/tracking"] == counts["/robot"] == 31  # t = 0, 1/60, ..., 0.5: held ones flushed too
-    with pytest.raises(ConnectionRefusedError), socket.create_connection(("127.0.0.1", port), timeout=5):
-        pass
+    # The server's stop() returns before its runtime has closed the listening socket: wait
+    # (up to 10 s) for the port to refuse, which it never does if the server was left up.
+    deadline = time.monotonic() + 10.0
+    while True:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=5).close()
+        except ConnectionRefusedError:
+            break
+        assert time.monotonic() < deadline, f"port {port} still accepts connections 10 s after the interrupt"
+        time.sleep(0.05)

@@ -951,10 +951,7 @@ def _neighbors(tree, scratch, index, first, n, x, backward, fp, k, g, lb):
     r = fp[FP_R]
     if n > fp[FP_INDEX_FROM]:
         return nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g, lb)
-    return _nearest_linear(
-        tree.xs, tree.counters, tree.guess, scratch.keys, scratch.idx, scratch.taus,
-        scratch.order, scratch.cand, scratch.bucket, first, n, x, backward, r, k, lb, g,
-    )  # fmt: skip
+    return nearest(tree, scratch, first, n, x, backward, r, k, lb, g)
 
 
 # The exact solve and the top-k insertion are two calls, on plain arrays and scalars:
