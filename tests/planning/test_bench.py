@@ -16,6 +16,12 @@ def test_quick_benchmark_writes_figures_and_json(tmp_path, warm_planner, capsys)
     assert all(r["time_ms_median"] > 0 for r in rows)
     assert all(r["stale_nodes"] == 0 for rows in saved["growth"].values() for r in rows)
     assert set(data["effects"]) == {"try_direct", "reuse_previous"}
+    # The neighbour-query timing runs both searches on the same tree and queries: they
+    # must find the same neighbours (the same sum of k-th costs).
+    (query,) = saved["neighbour_queries"]
+    assert query["tree_size"] == 300 and query["linear_us"] > 0 and query["index_us"] > 0
+    assert query["linear_check"] == query["index_check"] > 0
+    assert query["bound_pass_ns_per_node"] > 0
     assert "nodes" in capsys.readouterr().out
 
 

@@ -9,7 +9,10 @@ direct edge is usually blocked and the tree has to do the work.
 :func:`run` reproduces the paper's figures "computation time to grow the tree" and
 "solution cost of the tree" (tree sizes 10 ... 1000, direct sampling p in
 {0, 0.1, 0.25, 0.5}), its 100-run box plots of cost with and without direct sampling
-(p = 0 vs p = 0.1), and measures the effect of ``try_direct`` and ``reuse_previous``.
+(p = 0 vs p = 0.1), and measures the effect of ``try_direct`` and ``reuse_previous``,
+the plan time up to 10 000 nodes, the edge check, and one iteration's two neighbour
+queries by the linear bound pass and by the block index (what ``INDEX_MIN_NODES`` is
+chosen from).
 Times are wall clock on one core, including the Python driver; the growth sweep keeps
 the fastest of two identical runs of each (deterministic) plan.
 """
@@ -32,6 +35,7 @@ import numpy as np
 import kinoplan as kp
 from kinoplan._jit import njit
 from kinoplan.planning import _kernels as K
+from kinoplan.planning import rrt_star
 from kinoplan.trajectory import hermite_coeffs
 from kinoplan.world.collision import PackedWorld, edges_first_contact
 
@@ -140,6 +144,71 @@ def _edge_check_us(repeats: int = 5) -> dict:
         edges_first_contact(coeffs, t_start, tau, *packed)
         best_pos = min(best_pos, time.perf_counter() - t)
     return {"records_us": 1e6 * best_rec / n, "positional_us": 1e6 * best_pos / n, "edges": n}
+
+
+def _grown_tree(seed: int, n: int):
+    """The compiled arrays of a grown benchmark tree: ``(tree, scratch, fp)``."""
+    world, start, goal = scenario(seed)
+    cfg = kp.PlannerConfig(try_direct=False, tree_size=n)
+    run = rrt_star._Run(world, np.asarray(start, float), np.asarray(goal, float), cfg, 0.0, time.perf_counter())
+    run.grow(np.random.default_rng(seed), np.empty((0, 4)), None)
+    return run.kt, run.scratch, run.fp
+
+
+@njit(cache=False)
+def _query_pairs(tree, scratch, index, xs, fp, k):
+    # Both neighbour queries of an iteration (parents, then children) for each state.
+    n = tree.counters[K.N_NODES]
+    total = 0.0
+    for q in range(xs.shape[0]):
+        K._prepare_bounds(tree, scratch, index, n, xs[q], fp)
+        c = K._neighbors(tree, scratch, index, 0, n, xs[q], True, fp, k, 0, scratch.lb)
+        total += scratch.keys[c - 1]
+        c = K._neighbors(tree, scratch, index, 1, n, xs[q], False, fp, k, 1, scratch.lb2)
+        total += scratch.keys[c - 1]
+    return total
+
+
+def _queries_us(sizes, n_queries: int, repeats: int) -> list:
+    """CPU time of one iteration's two neighbour queries [us], on grown benchmark trees, by
+    the linear bound pass and by the block index (the same neighbours), and of the bound
+    pass alone [ns per node]: what ``INDEX_MIN_NODES`` is chosen from."""
+    rows = []
+    rng = np.random.default_rng(7)
+    for n in sizes:
+        tree, scratch, fp = _grown_tree(1000, n)
+        nodes = int(tree.counters[K.N_NODES])
+        k = max(1, min(math.ceil(fp[K.FP_K_FACTOR] * math.log(nodes + 1.0)), K.MAX_NEIGHBORS))
+        speed = 2.0 * np.sqrt(rng.random(n_queries))
+        angle = 2.0 * math.pi * rng.random(n_queries)
+        px = rng.uniform(-8.75, 8.75, n_queries)
+        py = rng.uniform(-5.75, 5.75, n_queries)
+        xs = np.column_stack([px, py, speed * np.cos(angle), speed * np.sin(angle)])  # as the planner samples
+        row: dict[str, Any] = {"tree_size": nodes, "k": k}
+        for name, index_from in (("linear", math.inf), ("index", 0.0)):
+            f = fp.copy()
+            f[K.FP_INDEX_FROM] = index_from
+            index = K.new_index(tree.xs.shape[0])
+            guess = tree.guess.copy()
+            _query_pairs(tree, scratch, index, xs[:4], f, k)  # compile, build the index
+            best = math.inf
+            for _ in range(repeats):
+                tree.guess[:] = guess
+                t = time.thread_time()
+                check = _query_pairs(tree, scratch, index, xs, f, k)
+                best = min(best, time.thread_time() - t)
+            row[f"{name}_us"] = 1e6 * best / n_queries
+            row[f"{name}_check"] = check  # the same neighbours: the same sum of k-th costs
+        sqrt_r = math.sqrt(fp[K.FP_R])
+        best = math.inf
+        for _ in range(repeats):
+            t = time.thread_time()
+            for x in xs[:50]:
+                K.lower_bounds(tree.xt, nodes, x, sqrt_r, 3.0 / (32.0 * sqrt_r), scratch.lb, scratch.lb2)
+            best = min(best, time.thread_time() - t)
+        row["bound_pass_ns_per_node"] = 1e9 * best / (50 * nodes)
+        rows.append(row)
+    return rows
 
 
 def _scaling(sizes, runs: int, bar) -> list:
@@ -283,6 +352,7 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
     scaling = _scaling(scaling_sizes, scaling_runs, bar)
     bar.close()
     edge_check = _edge_check_us(repeats=2 if quick else 5)
+    queries = _queries_us([300] if quick else [1000, 10000, 30000], 20 if quick else 400, 2 if quick else 3)
 
     first_plan = {}
     if not quick:
@@ -308,6 +378,7 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
         "effects": effects,
         "scaling": scaling,
         "edge_check": edge_check,
+        "neighbour_queries": queries,
         "first_plan": first_plan,
         "paper_cpp": {
             "time_s": {"75": 0.042, "200": 0.29, "500": 1.8, "1000": 7.3},
@@ -350,6 +421,10 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
     by_size = {row["tree_size"]: row["us_per_node"] for row in scaling}
     if 1000 in by_size and 10000 in by_size:
         print(f"time per node 1000 -> 10000 nodes: x{by_size[10000] / by_size[1000]:.2f}")
+    print("\nneighbour queries, one iteration's two (CPU, one core): nodes, linear us, index us, bound pass ns/node")
+    for row in queries:
+        lin, idx, bound = row["linear_us"], row["index_us"], row["bound_pass_ns_per_node"]
+        print(f"{row['tree_size']:>6} {lin:10.1f} {idx:10.1f} {bound:8.2f}")
     print(
         f"edge check, compiled loop: {edge_check['records_us']:.3f} us/edge through the planner's records, "
         f"{edge_check['positional_us']:.3f} us/edge positional (collision kernel)"

@@ -117,11 +117,11 @@ NEED_SPACE = 3
 
 #: Trees of more than this many nodes answer neighbour queries through the
 #: :class:`Index` (:func:`nearest_indexed`); smaller ones by the linear bound pass
-#: (:func:`lower_bounds`, :func:`nearest`), which is faster there. Measured per query pair
-#: (parents and children of one uniform sample) on the planner benchmark's trees, after
-#: the linear pass lost its divisions (6.5 ns per node): 114 against 194 us at 10 000
-#: nodes, 358 against 372 us at 30 000 (CPU time, one core). Both are exact, so the
-#: switch changes no plan. The driver passes it in ``fp[FP_INDEX_FROM]``.
+#: (:func:`lower_bounds`, :func:`nearest`), which is faster there. ``kinoplan bench
+#: planner`` times one iteration's two queries both ways on grown benchmark trees (CPU,
+#: one core): 114 against 194 us at 10 000 nodes, and about equal at 30 000 (358 against
+#: 372 us in one run, 295 against 257 in another). Both are exact, so the switch changes
+#: no plan. The driver passes it in ``fp[FP_INDEX_FROM]``.
 INDEX_MIN_NODES = 32768
 
 #: States per block of the :class:`Index` [-]: small blocks have tight boxes, large ones
