@@ -146,13 +146,14 @@ def _edge_check_us(repeats: int = 5) -> dict:
     return {"records_us": 1e6 * best_rec / n, "positional_us": 1e6 * best_pos / n, "edges": n}
 
 
-def _grown_tree(seed: int, n: int):
-    """The compiled arrays of a grown benchmark tree: ``(tree, scratch, fp)``."""
+def _grown_run(seed: int, n: int) -> rrt_star._Run:
+    """The planner's run on the benchmark scenario ``seed``, its tree grown to ``n`` nodes
+    (its compiled arrays in ``kt``, ``scratch``, ``fp``; ``_draw`` samples as it does)."""
     world, start, goal = scenario(seed)
     cfg = kp.PlannerConfig(try_direct=False, tree_size=n)
-    run = rrt_star._Run(world, np.asarray(start, float), np.asarray(goal, float), cfg, 0.0, time.perf_counter())
+    run = rrt_star._Run(world, start, goal, cfg, 0.0, time.perf_counter())
     run.grow(np.random.default_rng(seed), np.empty((0, 4)), None)
-    return run.kt, run.scratch, run.fp
+    return run
 
 
 @njit(cache=False)
@@ -176,14 +177,12 @@ def _queries_us(sizes, n_queries: int, repeats: int) -> list:
     rows = []
     rng = np.random.default_rng(7)
     for n in sizes:
-        tree, scratch, fp = _grown_tree(1000, n)
+        run = _grown_run(1000, n)
+        tree, scratch, fp = run.kt, run.scratch, run.fp
         nodes = int(tree.counters[K.N_NODES])
         k = max(1, min(math.ceil(fp[K.FP_K_FACTOR] * math.log(nodes + 1.0)), K.MAX_NEIGHBORS))
-        speed = 2.0 * np.sqrt(rng.random(n_queries))
-        angle = 2.0 * math.pi * rng.random(n_queries)
-        px = rng.uniform(-8.75, 8.75, n_queries)
-        py = rng.uniform(-5.75, 5.75, n_queries)
-        xs = np.column_stack([px, py, speed * np.cos(angle), speed * np.sin(angle)])  # as the planner samples
+        blocks = -(-n_queries // rrt_star.SAMPLE_BLOCK)
+        xs = np.concatenate([run._draw(rng)[0] for _ in range(blocks)])[:n_queries]  # as the planner samples
         row: dict[str, Any] = {"tree_size": nodes, "k": k}
         for name, index_from in (("linear", math.inf), ("index", 0.0)):
             f = fp.copy()

@@ -50,6 +50,21 @@ if TYPE_CHECKING:
 __all__ = ["PlannerWorker", "ProcessPlanner", "ThreadWorker"]
 
 
+def _unsolved(status: ReplyStatus, compute_ms: float = float("nan"), error: str | None = None) -> PlanReply:
+    """The reply for a request no plan came back for (``status`` says why)."""
+    return PlanReply(solved=False, status=status, trajectory=None, compute_ms=compute_ms, error=error)
+
+
+def _answer(planner: Planner, request: PlanRequest) -> PlanReply:
+    """``planner(request)``, with an exception reported as a status (as in-process
+    failures are), in the child process and in the planner thread alike."""
+    tick = time.perf_counter()
+    try:
+        return planner(request)
+    except Exception as exc:
+        return _unsolved(ReplyStatus.EXCEPTION, (time.perf_counter() - tick) * 1e3, type(exc).__name__)
+
+
 def _serve(planner, conn, batch: bool = False) -> None:  # pragma: no cover - runs in the child process
     if batch and hasattr(os, "SCHED_BATCH"):
         try:  # a fair share of the CPU, but never preempting the control loop on wake-up
@@ -66,19 +81,9 @@ def _serve(planner, conn, batch: bool = False) -> None:  # pragma: no cover - ru
             return
         if request is None:
             return
-        tick = time.perf_counter()
-        try:
-            reply = planner(request)
-        except Exception as exc:  # reported as a status, like in-process failures
-            reply = PlanReply(
-                solved=False,
-                status=ReplyStatus.EXCEPTION,
-                trajectory=None,
-                compute_ms=(time.perf_counter() - tick) * 1e3,
-                error=type(exc).__name__,
-            )
-        if reply is None or not isinstance(reply, PlanReply):
-            reply = PlanReply(solved=False, status=ReplyStatus.BAD_REPLY, trajectory=None, compute_ms=float("nan"))
+        reply = _answer(planner, request)
+        if not isinstance(reply, PlanReply):
+            reply = _unsolved(ReplyStatus.BAD_REPLY)
         conn.send(reply)
 
 
@@ -179,7 +184,7 @@ class PlannerWorker:
         if busy_since is not None:
             status = ReplyStatus.WORKER_DIED if why == "died" else ReplyStatus.WORKER_HUNG
             waited = (time.monotonic() - busy_since) * 1e3
-            self._lost = PlanReply(solved=False, status=status, trajectory=None, compute_ms=waited)
+            self._lost = _unsolved(status, waited)
         _kill(self._proc)
         if self._conn is not None:
             self._conn.close()
@@ -262,7 +267,7 @@ class PlannerWorker:
                 self._failures = 0
                 if isinstance(reply, PlanReply):
                     return reply
-                return PlanReply(solved=False, status=ReplyStatus.BAD_REPLY, trajectory=None, compute_ms=float("nan"))
+                return _unsolved(ReplyStatus.BAD_REPLY)
         except (EOFError, OSError):
             pass
         alive = proc.is_alive()
@@ -326,18 +331,7 @@ class ThreadWorker:
                 request = inbox.get()
                 if request is None:
                     return
-                tick = time.perf_counter()
-                try:
-                    reply = planner(request)
-                except Exception as exc:
-                    reply = PlanReply(
-                        solved=False,
-                        status=ReplyStatus.EXCEPTION,
-                        trajectory=None,
-                        compute_ms=(time.perf_counter() - tick) * 1e3,
-                        error=type(exc).__name__,
-                    )
-                outbox.put(reply)
+                outbox.put(_answer(planner, request))
 
         self._thread = threading.Thread(target=run, name=f"kinoplan-{self.name}", daemon=True)
         self._thread.start()
@@ -371,7 +365,7 @@ class ThreadWorker:
             self._inbox.put(None)  # if it ever wakes up, it stops
             self._start()
             self._busy_since = None
-            return PlanReply(solved=False, status=ReplyStatus.WORKER_HUNG, trajectory=None, compute_ms=waited)
+            return _unsolved(ReplyStatus.WORKER_HUNG, waited)
         self._busy_since = None
         return reply
 
@@ -405,12 +399,7 @@ class ProcessPlanner:
         end = time.monotonic() + self.timeout
         while not self._worker.submit(request):
             if time.monotonic() > end:
-                return PlanReply(
-                    solved=False,
-                    status=ReplyStatus.WORKER_DIED,
-                    trajectory=None,
-                    compute_ms=(time.perf_counter() - tick) * 1e3,
-                )
+                return _unsolved(ReplyStatus.WORKER_DIED, (time.perf_counter() - tick) * 1e3)
             time.sleep(0.005)
         while True:
             reply = self._worker.poll()
