@@ -159,7 +159,9 @@ def test_a_child_that_dies_while_idle_is_refused_not_a_crash():
         _wait(lambda: worker.ready)
         pid = worker.pid
         os.kill(pid, signal.SIGKILL)
-        _wait(lambda: not _alive(pid), timeout=10.0)
+        # Noticed once the child can be reaped: /proc shows a zombie leader while its other
+        # threads are still exiting, and until then the child still counts as alive.
+        _wait(lambda: not worker.ready, timeout=10.0)
         assert not worker.submit(_request())  # noticed: refused until a fresh child is ready
         assert worker.events == ["died"] and worker.restarts == 1
         assert worker.poll() is None  # nothing was in flight, so nothing is owed
