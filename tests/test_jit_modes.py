@@ -40,3 +40,48 @@ def test_background_warmup_makes_the_next_process_compiled(tmp_path):
     assert any(n.startswith("kinoplan-jit-warm-") for n in names), names
     assert not any(n.startswith("kinoplan-jit-warming-") for n in names)
     assert _probe(tmp_path) == ["True", "False", "SOLVED"]
+
+
+def test_flushed_caches_compile_a_function_whose_callee_changed(tmp_path):
+    """Numba checks a cached function against its own file only: after the callee's file
+    changes, the caller loads its old machine code until flush_caches empties its cache."""
+    (tmp_path / "callee.py").write_text("from numba import njit\n\n@njit(cache=True)\ndef g():\n    return 1\n")
+    (tmp_path / "caller.py").write_text(
+        "from numba import njit\nfrom callee import g\n\n@njit(cache=True)\ndef f():\n    return g()\n"
+    )
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("KINOPLAN_", "NUMBA_"))}
+    env.update(NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=str(tmp_path))
+
+    def run(code):
+        out = subprocess.run(
+            [sys.executable, "-c", code], env=env, cwd=tmp_path, capture_output=True, text=True, timeout=120
+        )
+        assert out.returncode == 0, out.stderr
+        return out.stdout.strip()
+
+    assert run("import caller; print(caller.f())") == "1"
+    (tmp_path / "callee.py").write_text("from numba import njit\n\n@njit(cache=True)\ndef g():\n    return 2\n")
+    os.utime(tmp_path / "callee.py", (time.time() + 5, time.time() + 5))
+    assert run("import caller; print(caller.f())") == "1"  # stale: the hazard itself
+    flushed = "import caller; from kinoplan._jit import flush_caches; n = flush_caches([caller]); print(n, caller.f())"
+    assert run(flushed) == "2 2"  # f and the g it imports
+    assert run("import caller; print(caller.f())") == "2"  # and cached afresh
+
+
+def test_warmup_empties_the_cache_only_when_the_sources_changed(monkeypatch, tmp_path):
+    from kinoplan import _jit, warmup
+
+    monkeypatch.setenv("KINOPLAN_JIT", "1")  # warmup sets it; restored afterwards
+    calls = []
+    monkeypatch.setattr(_jit, "flush_caches", lambda modules: calls.append(modules) or len(modules))
+    monkeypatch.setattr(_jit, "marker_path", lambda kind="warm": tmp_path / f"kinoplan-jit-{kind}")
+    (tmp_path / "kinoplan-jit-warm-0.1-0123456789abcdef").write_text("")  # other sources, compiled earlier
+    warmup.warmup()  # no marker for these sources: emptied, compiled, marked warm
+    assert (tmp_path / "kinoplan-jit-warm").exists()
+    # The cache holds this code now: back at those sources, it must be cold.
+    assert not (tmp_path / "kinoplan-jit-warm-0.1-0123456789abcdef").exists()
+    (modules,) = calls
+    names = {m.__name__ for m in modules}
+    assert {"kinoplan.planning._kernels", "kinoplan._poly", "kinoplan.world.collision"} <= names
+    warmup.warmup()  # warm: loaded as cached
+    assert len(calls) == 1

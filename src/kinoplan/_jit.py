@@ -34,7 +34,7 @@ from pathlib import Path
 
 from . import __version__
 
-__all__ = ["COLD_CACHE", "JIT_ENABLED", "ensure_warming", "mark_warm", "marker_path", "njit"]
+__all__ = ["COLD_CACHE", "JIT_ENABLED", "ensure_warming", "flush_caches", "mark_warm", "marker_path", "njit"]
 
 _PACKAGE = Path(__file__).resolve().parent
 #: Packages whose modules hold compiled kernels (their sources key the cache marker).
@@ -89,13 +89,41 @@ def marker_path(kind: str = "warm") -> Path | None:
 
 
 def mark_warm() -> None:
-    """Record that the compiled cache is complete (called by :mod:`kinoplan.warmup`)."""
+    """Record that the compiled cache is complete (called by :mod:`kinoplan.warmup`).
+
+    The warm markers of other sources are removed: the cache now holds this code, so
+    going back to those sources must find it cold (and :mod:`kinoplan.warmup` flush it).
+    """
     path = marker_path("warm")
     if path is not None:
         path.write_text(time.strftime("%Y-%m-%d %H:%M:%S"))
+        for other in path.parent.glob("kinoplan-jit-warm-*"):
+            if other != path:
+                other.unlink(missing_ok=True)
     warming = marker_path("warming")
     if warming is not None and warming.exists():
         warming.unlink(missing_ok=True)
+
+
+def flush_caches(modules) -> int:
+    """Empty the on-disk cache of every compiled function in ``modules``, so that each
+    compiles afresh at its next call; returns how many there were.
+
+    Numba checks a cached function against its own source file only. A function whose
+    callee lives in another file (``planning._kernels`` inlines ``_poly``,
+    ``dynamics`` and ``world``) would keep loading the machine code of the old callee
+    after that file changed, so :mod:`kinoplan.warmup` calls this whenever the kernel
+    sources differ from the ones the cache was marked warm for.
+    """
+    flushed = 0
+    for module in modules:
+        for value in list(vars(module).values()):
+            # A Numba dispatcher (it has py_func) and its disk cache (private, no public API).
+            flush = getattr(getattr(value, "_cache", None), "flush", None)
+            if callable(getattr(value, "py_func", None)) and callable(flush):
+                flush()
+                flushed += 1
+    return flushed
 
 
 def _identity(*args, **kwargs):

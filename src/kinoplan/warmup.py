@@ -8,14 +8,33 @@ from disk in well under a second.
 
 from __future__ import annotations
 
+import importlib
 import os
 import time
+from pathlib import Path
 
 __all__ = ["warmup"]
 
 
+def _kernel_modules() -> list:
+    """Every module whose source keys the cache marker (see :mod:`kinoplan._jit`)."""
+    # Lazy import: KINOPLAN_JIT=1 must be set before any kernel module is imported.
+    from . import _jit
+
+    package = Path(_jit.__file__).resolve().parent
+    names = [f"kinoplan.{Path(f).stem}" for f in _jit._KERNEL_FILES]
+    for sub in _jit._KERNEL_DIRS:
+        names += [f"kinoplan.{sub}.{p.stem}" for p in sorted((package / sub).glob("*.py"))]
+    return [importlib.import_module(name) for name in names]
+
+
 def warmup() -> float:
-    """Compile every kernel the planner and the world use; return the seconds it took."""
+    """Compile every kernel the planner and the world use; return the seconds it took.
+
+    If the kernel sources changed since the cache was last marked warm, the cache of
+    every compiled function is emptied first (:func:`kinoplan._jit.flush_caches`), so
+    that a kernel whose unchanged file calls a changed one is compiled again too.
+    """
     os.environ["KINOPLAN_JIT"] = "1"
     tick = time.perf_counter()
     # Lazy import: KINOPLAN_JIT=1 must be set before any kernel module is imported.
@@ -23,6 +42,9 @@ def warmup() -> float:
 
     if not _jit.JIT_ENABLED:
         raise RuntimeError("warmup needs Numba and a process started with KINOPLAN_JIT=1")
+    warm = _jit.marker_path("warm")
+    if warm is None or not warm.exists():
+        _jit.flush_caches(_kernel_modules())
     # Lazy import: KINOPLAN_JIT=1 must be set before any kernel module is imported.
     import numpy as np
 
