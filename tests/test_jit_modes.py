@@ -69,17 +69,21 @@ def test_flushed_caches_compile_a_function_whose_callee_changed(tmp_path):
 
 
 def test_warmup_empties_the_cache_only_when_the_sources_changed(monkeypatch, tmp_path):
+    import kinoplan as kp
     from kinoplan import _jit, warmup
 
     monkeypatch.setenv("KINOPLAN_JIT", "1")  # warmup sets it; restored afterwards
     calls = []
     monkeypatch.setattr(_jit, "flush_caches", lambda modules: calls.append(modules) or len(modules))
     monkeypatch.setattr(_jit, "marker_path", lambda kind="warm": tmp_path / f"kinoplan-jit-{kind}")
-    (tmp_path / "kinoplan-jit-warm-0.1-0123456789abcdef").write_text("")  # other sources, compiled earlier
+    edited = tmp_path / f"kinoplan-jit-warm-{kp.__version__}-0123456789abcdef"  # other sources, earlier
+    other_version = tmp_path / "kinoplan-jit-warm-0.0.1-0123456789abcdef"
+    edited.write_text("")
+    other_version.write_text("")
     warmup.warmup()  # no marker for these sources: emptied, compiled, marked warm
     assert (tmp_path / "kinoplan-jit-warm").exists()
     # The cache holds this code now: back at those sources, it must be cold.
-    assert not (tmp_path / "kinoplan-jit-warm-0.1-0123456789abcdef").exists()
+    assert not edited.exists() and other_version.exists()
     (modules,) = calls
     names = {m.__name__ for m in modules}
     assert {"kinoplan.planning._kernels", "kinoplan._poly", "kinoplan.world.collision"} <= names

@@ -91,13 +91,15 @@ def marker_path(kind: str = "warm") -> Path | None:
 def mark_warm() -> None:
     """Record that the compiled cache is complete (called by :mod:`kinoplan.warmup`).
 
-    The warm markers of other sources are removed: the cache now holds this code, so
-    going back to those sources must find it cold (and :mod:`kinoplan.warmup` flush it).
+    The warm markers of this version's other sources (edited kernels) are removed: the
+    cache now holds this code, so going back to those sources must find it cold (and
+    :mod:`kinoplan.warmup` flush it). Other versions' markers stay: a read-only install
+    shares the marker folder but not the Numba cache.
     """
     path = marker_path("warm")
     if path is not None:
         path.write_text(time.strftime("%Y-%m-%d %H:%M:%S"))
-        for other in path.parent.glob("kinoplan-jit-warm-*"):
+        for other in path.parent.glob(f"kinoplan-jit-warm-{__version__}-*"):
             if other != path:
                 other.unlink(missing_ok=True)
     warming = marker_path("warming")
