@@ -57,6 +57,13 @@ def _wait(predicate, timeout=60.0):
         time.sleep(0.01)
 
 
+def _next_reply(worker, timeout=60.0):
+    """The worker's next reply, waiting for it."""
+    replies = []
+    _wait(lambda: (r := worker.poll()) is not None and replies.append(r) is None, timeout)
+    return replies[0]
+
+
 def test_worker_answers_like_the_planner_in_process():
     with ProcessPlanner(DirectPlanner()) as remote:
         reply = remote(_request())
@@ -71,8 +78,8 @@ def test_a_dead_worker_is_a_status_and_is_restarted():
     try:
         _wait(lambda: worker.ready)
         assert worker.submit(_request())
-        _wait(lambda: (r := worker.poll()) is not None and setattr(worker, "_last", r) is None)
-        assert worker._last.status == "WORKER_DIED" and not worker._last.solved
+        reply = _next_reply(worker)
+        assert reply.status == "WORKER_DIED" and not reply.solved
         assert worker.restarts == 1
         _wait(lambda: worker.ready)  # a fresh child
     finally:
@@ -86,13 +93,13 @@ def test_a_hung_worker_is_killed_after_the_deadline_and_replaced():
         pid = worker.pid
         os.kill(pid, signal.SIGSTOP)  # hangs without dying
         assert worker.submit(_request())
-        _wait(lambda: (r := worker.poll()) is not None and setattr(worker, "_last", r) is None)
-        assert worker._last.status == "WORKER_HUNG"
+        reply = _next_reply(worker)
+        assert reply.status == "WORKER_HUNG"
         _wait(lambda: worker.ready)
         assert worker.pid != pid
         assert worker.submit(_request())
-        _wait(lambda: (r := worker.poll()) is not None and setattr(worker, "_last", r) is None)
-        assert worker._last.solved
+        reply = _next_reply(worker)
+        assert reply.solved
     finally:
         worker.close()
     # The stopped child was killed (SIGKILL ends even a stopped process).
@@ -133,8 +140,8 @@ def test_thread_worker_does_not_block_submit_and_replaces_a_hung_thread():
     worker = ThreadWorker(Sleeps(0.5), deadline=0.1)
     assert worker.submit(_request())
     assert worker.poll() is None  # it returned while the planner still sleeps
-    _wait(lambda: (r := worker.poll()) is not None and setattr(worker, "_last", r) is None)
-    assert worker._last.status == "WORKER_HUNG" and worker.restarts == 1
+    reply = _next_reply(worker)
+    assert reply.status == "WORKER_HUNG" and worker.restarts == 1
     worker.close()
 
 
@@ -167,8 +174,8 @@ def test_a_child_that_dies_while_idle_is_refused_not_a_crash():
         assert worker.poll() is None  # nothing was in flight, so nothing is owed
         _wait(lambda: worker.ready)
         assert worker.pid != pid and worker.submit(_request())
-        _wait(lambda: (r := worker.poll()) is not None and setattr(worker, "_last", r) is None)
-        assert worker._last.solved
+        reply = _next_reply(worker)
+        assert reply.solved
     finally:
         worker.close()
 
