@@ -89,3 +89,50 @@ def test_warmup_empties_the_cache_only_when_the_sources_changed(monkeypatch, tmp
     assert {"kinoplan.planning._kernels", "kinoplan._poly", "kinoplan.world.collision"} <= names
     warmup.warmup()  # warm: loaded as cached
     assert len(calls) == 1
+
+
+def test_without_refcounts_nothing_may_allocate_and_python_ignores_the_option():
+    import numba
+    import numpy as np
+    import pytest
+
+    from kinoplan import _jit
+
+    def total(n):
+        return np.ones(n).sum()
+
+    def first(a):
+        return a[0]
+
+    assert _jit.JIT_ENABLED  # the test session compiles (tests/conftest.py)
+    with pytest.raises(numba.core.errors.TypingError):
+        _jit.njit(cache=False, refcounts=False)(total)(3)
+    assert _jit.njit(cache=False)(total)(3) == 3.0
+    assert _jit.njit(cache=False, refcounts=False)(first)(np.arange(2.0, 4.0)) == 2.0
+    # As plain Python the option changes nothing, in either decorator form.
+    assert _jit._identity(first, refcounts=False) is first
+    assert _jit._identity(refcounts=False)(first) is first
+
+
+def test_the_planner_loop_and_the_kernels_it_shares_compile_without_refcounts():
+    """Numba compiles a callee with its first caller's flags and keeps one version per
+    signature: a leaf the loop shares with Python callers must carry the flag itself, or
+    whichever compiles first decides whether the loop counts references."""
+    from numba.core.registry import CPUDispatcher
+
+    from kinoplan import _cubic, _poly
+    from kinoplan.dynamics import double_integrator, limits
+    from kinoplan.planning import _kernels
+    from kinoplan.world import collision
+
+    counting = set()
+    for module in (_kernels, double_integrator, limits, _cubic, _poly, collision):
+        for value in vars(module).values():
+            if isinstance(value, CPUDispatcher) and value.targetoptions.get("_nrt", True):
+                counting.add(f"{value.py_func.__module__}.{value.py_func.__name__}")
+    # The only ones left allocate their results or work arrays, and the loop calls none.
+    assert counting == {
+        "kinoplan.world.collision.edge_first_contact",
+        "kinoplan.world.collision.edges_first_contact",
+        "kinoplan.dynamics.limits.fit_durations",
+    }

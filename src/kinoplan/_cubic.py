@@ -40,7 +40,7 @@ def hermite_axis(p0, v0, p1, v1, tau):
     return c2, c3
 
 
-hermite_axis_jit = njit(hermite_axis)
+hermite_axis_jit = njit(hermite_axis, refcounts=False)
 
 
 def shift_scale(c0, c1, c2, c3, s, h):
@@ -52,7 +52,7 @@ def shift_scale(c0, c1, c2, c3, s, h):
     return d0, d1, d2, d3
 
 
-shift_scale_jit = njit(shift_scale)
+shift_scale_jit = njit(shift_scale, refcounts=False)
 
 
 def square_add(q0, q1, q2, q3, q4, q5, q6, d0, d1, d2, d3):
@@ -68,7 +68,7 @@ def square_add(q0, q1, q2, q3, q4, q5, q6, d0, d1, d2, d3):
     )
 
 
-square_add_jit = njit(square_add)
+square_add_jit = njit(square_add, refcounts=False)
 
 
 def bernstein6(p0, p1, p2, p3, p4, p5, p6):
@@ -84,10 +84,10 @@ def bernstein6(p0, p1, p2, p3, p4, p5, p6):
     )
 
 
-bernstein6_jit = njit(bernstein6)
+bernstein6_jit = njit(bernstein6, refcounts=False)
 
 
-@njit
+@njit(refcounts=False)
 def hermite_into(x0, x1, tau, out):
     """Write the cubic (2, 4) from state ``x0`` to ``x1`` in ``tau`` seconds into ``out``
     (compiled); ``tau <= 0`` gives the constant-velocity stub of :func:`hermite_axis`'s

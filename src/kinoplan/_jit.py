@@ -17,6 +17,12 @@ planner thread); as ordinary Python the very same code gives identical results, 
 * ``0``: never compile. ``KINOPLAN_DISABLE_JIT=1`` and Numba's ``NUMBA_DISABLE_JIT=1``
   mean the same.
 
+``njit(refcounts=False)`` compiles a function, and every function it calls, without
+Numba's reference-counting runtime: no array may be created inside (Numba refuses to
+compile an allocation), and in exchange no call increments and decrements the count of
+each array it is passed (every field of a record). The planner's loop
+(:func:`kinoplan.planning._kernels.grow`) runs this way, its work arrays preallocated.
+
 Warmth is recorded by a marker file named after the kinoplan version and a hash of the
 compiled sources, next to Numba's cache (``NUMBA_CACHE_DIR`` if set, else the package's
 ``__pycache__``, else ``~/.cache/kinoplan``), so editing a kernel makes the cache cold
@@ -129,7 +135,7 @@ def flush_caches(modules) -> int:
 
 
 def _identity(*args, **kwargs):
-    if len(args) == 1 and callable(args[0]) and not kwargs:
+    if len(args) == 1 and callable(args[0]):
         return args[0]
     return lambda f: f
 
@@ -149,11 +155,18 @@ if _MODE != "0":
             warm = marker_path("warm")
             COLD_CACHE = warm is None or not warm.exists()
         if not COLD_CACHE:
+            # Numba's (private) switch for its reference-counting runtime; checked, so a
+            # Numba without it compiles the same code with reference counts.
+            from numba.core.cpu import CPUTargetOptions as _options
+
+            _HAS_NRT_SWITCH = hasattr(_options, "_nrt")
 
             def njit(*args, **kwargs):
                 kwargs.setdefault("cache", True)
                 kwargs.setdefault("nogil", True)
                 kwargs.setdefault("error_model", "numpy")
+                if not kwargs.pop("refcounts", True) and _HAS_NRT_SWITCH:
+                    kwargs["_nrt"] = False
                 if len(args) == 1 and callable(args[0]):
                     return _numba.njit(**kwargs)(args[0])
                 return _numba.njit(*args, **kwargs)

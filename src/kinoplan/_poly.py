@@ -139,7 +139,7 @@ def depressed_quartic_candidates(P: np.ndarray, Q: np.ndarray, S: np.ndarray) ->
     return x
 
 
-@njit
+@njit(refcounts=False)
 def largest_cubic_root_scalar(b, c, d):
     """:func:`largest_real_cubic_root` for one monic cubic ``y^3 + b y^2 + c y + d`` (compiled)."""
     p = c - b * b / 3.0
@@ -163,7 +163,7 @@ def largest_cubic_root_scalar(b, c, d):
     return y
 
 
-@njit
+@njit(refcounts=False)
 def _polish_quartic(x, P, Q, S, steps):
     for _ in range(steps):
         x2 = x * x
@@ -174,7 +174,7 @@ def _polish_quartic(x, P, Q, S, steps):
     return x
 
 
-@njit
+@njit(refcounts=False)
 def depressed_quartic_candidates_scalar(P, Q, S):
     """:func:`depressed_quartic_candidates` for one quartic ``x^4 + P x^2 + Q x + S``
     (compiled): the five candidates, each polished by Newton steps."""

@@ -103,7 +103,7 @@ def solve_tau(x0: np.ndarray, x1: np.ndarray, r: float) -> tuple[np.ndarray, np.
 # ----------------------------------------------------------------------------------------
 
 
-@njit
+@njit(refcounts=False)
 def _cost_at_scalar(dpx, dpy, v0x, v0y, v1x, v1y, tau, r):
     if tau <= 0.0:
         return math.inf
@@ -114,13 +114,13 @@ def _cost_at_scalar(dpx, dpy, v0x, v0y, v1x, v1y, tau, r):
     return tau + r * (12.0 * (ex * ex + ey * ey) / (tau * tau * tau) + (dvx * dvx + dvy * dvy) / tau)
 
 
-@njit
+@njit(refcounts=False)
 def cost_at_pair(x0, x1, tau, r):
     """``c(tau)`` for one pair of states (4,) (compiled); ``inf`` for ``tau <= 0``."""
     return _cost_at_scalar(x1[0] - x0[0], x1[1] - x0[1], x0[2], x0[3], x1[2], x1[3], tau, r)
 
 
-@njit
+@njit(refcounts=False)
 def solve_pair(x0, x1, r):
     """``(tau*, c(tau*))`` for one pair of states ``x0``, ``x1`` (4,), compiled.
 
@@ -130,7 +130,7 @@ def solve_pair(x0, x1, r):
     return solve_scalars(x1[0] - x0[0], x1[1] - x0[1], x0[2], x0[3], x1[2], x1[3], r)
 
 
-@njit
+@njit(refcounts=False)
 def solve_scalars(dpx, dpy, v0x, v0y, v1x, v1y, r):
     """:func:`solve_pair` from the position step ``x1 - x0`` and the two velocities.
 

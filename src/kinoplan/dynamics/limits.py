@@ -62,14 +62,14 @@ class TranslationLimits:
 # ----------------------------------------------------------------------------------------
 
 
-@njit
+@njit(refcounts=False)
 def _speed_sq_at(c, s):
     vx = c[0, 1] + s * (2.0 * c[0, 2] + 3.0 * s * c[0, 3])
     vy = c[1, 1] + s * (2.0 * c[1, 2] + 3.0 * s * c[1, 3])
     return vx * vx + vy * vy
 
 
-@njit
+@njit(refcounts=False)
 def edge_max_control_scalar(c, h):
     """``max |u|`` over one edge: ``c`` (2, 4) coefficients, ``h`` its duration [s] (compiled).
 
@@ -82,7 +82,7 @@ def edge_max_control_scalar(c, h):
     return math.sqrt(max(uax * uax + uay * uay, ubx * ubx + uby * uby))
 
 
-@njit
+@njit(refcounts=False)
 def edge_max_speed_scalar(c, h):
     """``max |v|`` over one edge: ``c`` (2, 4), ``h`` its duration [s] (compiled).
 
@@ -94,7 +94,7 @@ def edge_max_speed_scalar(c, h):
     return edge_speed_peak(c, h)[0]
 
 
-@njit
+@njit(refcounts=False)
 def edge_speed_peak(c, h):
     """``(max |v|, s)`` over one edge: the peak speed and the local time ``s`` in
     ``[0, h]`` at which it occurs (compiled; see :func:`edge_max_speed_scalar`)."""
@@ -165,7 +165,7 @@ def edge_speed_peak(c, h):
     return math.sqrt(best), s_best
 
 
-@njit
+@njit(refcounts=False)
 def edge_within_limits_scalar(c, h, max_speed, max_accel):
     """Whether one edge keeps ``|v| <= max_speed`` and ``|u| <= max_accel`` (compiled).
 
@@ -201,7 +201,7 @@ def edge_within_limits_scalar(c, h, max_speed, max_accel):
 # the smallest root (or tau0 itself) at which both ends fit. Solved exactly by Ferrari.
 
 
-@njit
+@njit(refcounts=False)
 def _speed_excess(x0, x1, lam, vlim, c):
     """``F(lam) = max |v| - vlim`` of the cubic at ``tau = 1 / lam`` (written to ``c``) and
     a (sub)gradient ``dF/dlam`` (envelope theorem at the peak)."""
@@ -218,7 +218,7 @@ def _speed_excess(x0, x1, lam, vlim, c):
     return vmax - vlim, slope
 
 
-@njit
+@njit(refcounts=False)
 def _fit_speed(x0, x1, tau, vlim, c):
     """Smallest ``tau' >= tau`` with ``max |v| <= vlim`` (``tau`` itself too fast)."""
     tol = FIT_TOL * vlim
@@ -256,13 +256,13 @@ def _fit_speed(x0, x1, tau, vlim, c):
     return 1.0 / lam_ok if lam_ok > 0.0 else math.inf
 
 
-@njit
+@njit(refcounts=False)
 def _accel_fits(x0, x1, tau, amax, c):
     hermite_into(x0, x1, tau, c)
     return edge_max_control_scalar(c, tau) <= amax * (1.0 + FIT_TOL)
 
 
-@njit
+@njit(refcounts=False)
 def _fit_accel(x0, x1, tau_lo, amax, c):
     """Smallest ``tau > tau_lo`` at which both ends keep ``|u| <= amax`` (``tau_lo`` does not)."""
     dpx = x1[0] - x0[0]
@@ -295,7 +295,7 @@ def _fit_accel(x0, x1, tau_lo, amax, c):
     return math.inf
 
 
-@njit
+@njit(refcounts=False)
 def fit_duration(x0, x1, tau0, max_speed, max_accel, c):
     """Smallest ``tau >= tau0`` at which the cubic from ``x0`` to ``x1`` keeps
     ``|v| <= max(max_speed, |v0|, |v1|)`` and ``|u| <= max_accel`` (compiled).

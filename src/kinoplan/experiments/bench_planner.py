@@ -37,7 +37,7 @@ from kinoplan._jit import njit
 from kinoplan.planning import _kernels as K
 from kinoplan.planning import rrt_star
 from kinoplan.trajectory import hermite_coeffs
-from kinoplan.world.collision import PackedWorld, edges_first_contact
+from kinoplan.world.collision import CONTACT_ROWS, PackedWorld, edges_first_contact
 
 __all__ = ["GOAL", "START", "run", "scenario"]
 
@@ -124,21 +124,22 @@ def _edge_check_us(repeats: int = 5) -> dict:
     counters = np.zeros(K.N_COUNTERS, dtype=np.int64)
     check_edge = K.check_edge
 
-    @njit(cache=False)
-    def loop(coeffs, t_start, durations, counters, world):
+    @njit(cache=False, refcounts=False)
+    def loop(coeffs, t_start, durations, counters, world, buf):
         # The planner's edge check, world as a record, in a compiled loop as the planner calls it.
         free = 0
         for k in range(coeffs.shape[0]):
-            if check_edge(coeffs[k], t_start[k], durations[k], counters, world):
+            if check_edge(coeffs[k], t_start[k], durations[k], counters, world, buf):
                 free += 1
         return free
 
-    loop(coeffs[:2], t_start[:2], tau[:2], counters, packed)
+    buf = np.empty((CONTACT_ROWS, 10))
+    loop(coeffs[:2], t_start[:2], tau[:2], counters, packed, buf)
     edges_first_contact(coeffs[:2], t_start[:2], tau[:2], *packed)
     best_rec = best_pos = math.inf
     for _ in range(repeats):  # interleaved, fastest of each: a shared machine steals time
         t = time.perf_counter()
-        loop(coeffs, t_start, tau, counters, packed)
+        loop(coeffs, t_start, tau, counters, packed, buf)
         best_rec = min(best_rec, time.perf_counter() - t)
         t = time.perf_counter()
         edges_first_contact(coeffs, t_start, tau, *packed)

@@ -11,6 +11,14 @@ Kernel data travels as records (NamedTuples of arrays, one argument each): the t
 is a one-place edit. Numba passes a record as a struct of array views and caches the
 compiled code on disk like any other argument types.
 
+Every function here is compiled without Numba's reference counting
+(``njit(refcounts=False)``, see :mod:`kinoplan._jit`). With it, each call incremented and
+decremented the count of every array it was passed, every field of a record: about 280
+pairs of atomic operations per iteration, a fifth of a 75-node plan's time. The price is
+that nothing here allocates: the loop's work arrays live in :class:`Scratch` and
+:class:`Index`, and the edge check gets its work array from the scratch
+(:func:`~kinoplan.world.collision.edge_first_contact_into`).
+
 Tree layout (``cap`` slots; the goal lives in the last slot, ``cap - 1``)
 -------------------------------------------------------------------------
 ``xs``     float64 (cap, 4)    node states ``[x, y, vx, vy]``
@@ -72,7 +80,7 @@ from .._cubic import hermite_into
 from .._jit import njit
 from ..dynamics.double_integrator import cost_at_pair, solve_pair, solve_scalars
 from ..dynamics.limits import fit_duration
-from ..world.collision import edge_first_contact
+from ..world.collision import CONTACT_ROWS, edge_first_contact_into
 
 # nf rows
 T = 0
@@ -192,8 +200,9 @@ class Tree(NamedTuple):
 
 
 class Scratch(NamedTuple):
-    """Work arrays of one iteration: the top-``k`` candidate lists, an edge buffer, and
-    per-node arrays (``cap`` long) for the bound pass, the bucket sort and re-timing."""
+    """Work arrays of one iteration: the top-``k`` candidate lists and choose-parent's
+    order of them, an edge buffer and the edge check's work array, and per-node arrays
+    (``cap`` long) for the bound pass, the bucket sort and re-timing."""
 
     keys: np.ndarray  # float64 (MAX_NEIGHBORS,) edge costs, ascending
     idx: np.ndarray  # int64 (MAX_NEIGHBORS,) node slots
@@ -205,6 +214,10 @@ class Scratch(NamedTuple):
     order: np.ndarray  # int64 (cap,) bucket order
     cand: np.ndarray  # int64 (cap,) candidates below the cut (nearest)
     bucket: np.ndarray  # int64 (N_BUCKETS + 2,) bucket starts
+    porder: np.ndarray  # int64 (MAX_NEIGHBORS,) candidate parents by total cost (choose_parent)
+    ptotal: np.ndarray  # float64 (MAX_NEIGHBORS,) their totals
+    pfitted: np.ndarray  # bool (MAX_NEIGHBORS,) whether an edge was fitted to the limits
+    hit: np.ndarray  # float64 (CONTACT_ROWS, 10) work array of the edge check
 
 
 def new_tree(cap: int) -> Tree:
@@ -234,6 +247,10 @@ def new_scratch(cap: int) -> Scratch:
         order=np.empty(cap, dtype=np.int64),
         cand=np.empty(cap, dtype=np.int64),
         bucket=np.empty(N_BUCKETS + 2, dtype=np.int64),
+        porder=np.empty(MAX_NEIGHBORS, dtype=np.int64),
+        ptotal=np.empty(MAX_NEIGHBORS),
+        pfitted=np.zeros(MAX_NEIGHBORS, dtype=np.bool_),
+        hit=np.empty((CONTACT_ROWS, 10)),
     )
 
 
@@ -267,6 +284,8 @@ class Index(NamedTuple):
     heap_item: np.ndarray
     tau: np.ndarray
     coarse: np.ndarray
+    stack: np.ndarray  # int64 (128,) (lo, hi) ranges of index_build
+    box: np.ndarray  # float64 (8,) one box of index_build
 
 
 def new_index(cap: int) -> Index:
@@ -288,6 +307,8 @@ def new_index(cap: int) -> Index:
         heap_item=np.empty(q + nb, dtype=np.int64),
         tau=tau,
         coarse=np.array(TAU_COARSE),
+        stack=np.empty(128, dtype=np.int64),
+        box=np.empty(8),
     )
 
 
@@ -321,7 +342,7 @@ def grown_tree(tree: Tree, cap: int) -> Tree:
     return out
 
 
-@njit
+@njit(refcounts=False)
 def cost_lower_bound(x0, x1, sqrt_r, a_coef):
     """Cheap lower bound on ``c*(x0, x1)`` (see the module docstring): the best of the
     time-weight splits ``w`` in {0, 1/4, 1/2, 3/4, 1}."""
@@ -354,7 +375,7 @@ def cost_lower_bound(x0, x1, sqrt_r, a_coef):
     return best
 
 
-@njit
+@njit(refcounts=False)
 def _insert_sorted(keys, idx, taus, count, k, key, i, tau):
     """Insert ``(key, i, tau)`` into the ascending top-``k`` lists; returns the new count."""
     if count == k and not key < keys[k - 1]:
@@ -371,14 +392,14 @@ def _insert_sorted(keys, idx, taus, count, k, key, i, tau):
     return count + 1 if count < k else count
 
 
-@njit
+@njit(refcounts=False)
 def lower_bounds(xt, n, x, sqrt_r, a_coef, lb_to, lb_from):
     """:func:`cost_lower_bound` from every node to ``x`` (``lb_to``) and from ``x`` to every
     node (``lb_from``), slots ``0..n-1``, in one pass (:func:`bounds_span`)."""
     bounds_span(xt, 0, n, x, sqrt_r, a_coef, lb_to, lb_from)
 
 
-@njit
+@njit(refcounts=False)
 def bounds_span(xt, lo, hi, x, sqrt_r, a_coef, lb_to, lb_from):
     """:func:`lower_bounds` for slots ``lo .. hi - 1``.
 
@@ -456,7 +477,7 @@ def bounds_span(xt, lo, hi, x, sqrt_r, a_coef, lb_to, lb_from):
         lb_from[i] = best0 if bs > 0.0 else best
 
 
-@njit
+@njit(refcounts=False)
 def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
     """The ``k`` nodes ``q`` in slots ``first..n-1`` with the smallest ``c*(q, x)``
     (``backward``: candidate parents of ``x``) or ``c*(x, q)`` (candidate children):
@@ -477,10 +498,9 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
     )  # fmt: skip
 
 
-@njit
+@njit(refcounts=False)
 def _nearest_linear(xs, counters, guess, keys, sidx, taus, order, cand, bucket, first, n, x, backward, r, k, lb, g):
-    """:func:`nearest` on the tree's and the scratch's arrays (not records: Numba counts a
-    reference to every field of a record argument on each call, twice per iteration)."""
+    """:func:`nearest` on the tree's and the scratch's arrays."""
     count = 0
     m = n - first
     cut = guess[g] * GUESS_MARGIN
@@ -512,14 +532,10 @@ def _nearest_linear(xs, counters, guess, keys, sidx, taus, order, cand, bucket, 
     return count
 
 
-@njit
+@njit(refcounts=False)
 def _nearest_band(xs, counters, keys, sidx, taus, order, cand, bucket, first, n, x, backward, r, k, lb, lo, hi, count):
     """One round of :func:`nearest`: the nodes with ``lo <= lb < hi``, counting-sorted
-    into :data:`N_BUCKETS` buckets of the bound and solved bucket by bucket.
-
-    Arrays, not records (the tree's ``xs`` and ``counters``, the scratch lists and sort
-    arrays): Numba counts a reference to every field of a record argument on each call.
-    """
+    into :data:`N_BUCKETS` buckets of the bound and solved bucket by bucket."""
     c = 0
     for i in range(first, n):
         v = lb[i]
@@ -554,7 +570,7 @@ def _nearest_band(xs, counters, keys, sidx, taus, order, cand, bucket, first, n,
     return count
 
 
-@njit
+@njit(refcounts=False)
 def _select(perm, lo, hi, nth, xt, ax):
     """Reorder ``perm[lo:hi]`` so that ``perm[nth]`` has the ``nth`` smallest
     ``xt[ax, :]``, none before it larger and none after it smaller (Hoare's quickselect)."""
@@ -581,7 +597,7 @@ def _select(perm, lo, hi, nth, xt, ax):
             return
 
 
-@njit
+@njit(refcounts=False)
 def index_build(index, xt, n, vel_weight):
     """Rebuild the blocks over slots ``0 .. n - 1``: split ranges at the median of the
     axis of widest spread (velocities weighted by ``vel_weight`` [m per m/s]) until
@@ -592,12 +608,12 @@ def index_build(index, xt, n, vel_weight):
     perm = index.perm
     for i in range(n):
         perm[i] = i
-    stack = np.empty(128, dtype=np.int64)  # (lo, hi) pairs; depth <= log2(n) + 1
+    stack = index.stack  # (lo, hi) pairs; depth <= log2(n) + 1
     stack[0] = 0
     stack[1] = n
     top = 2
     nb = 0
-    box = np.empty(8)
+    box = index.box
     while top > 0:
         top -= 2
         lo = stack[top]
@@ -641,14 +657,14 @@ def index_build(index, xt, n, vel_weight):
     return nb
 
 
-@njit
+@njit(refcounts=False)
 def _refresh_index(tree, index, n, r):
     """Rebuild the index when too many nodes are pending (amortised O(log n) each)."""
     if n - index.meta[0] > max(INDEX_PENDING_MIN, INDEX_PENDING * n):
         index_build(index, tree.xt, n, VEL_SPLIT_WEIGHT * math.sqrt(r))
 
 
-@njit
+@njit(refcounts=False)
 def block_bounds(index, x, r):
     """Coarse :func:`box_bound` of every block in both directions (``bkey``: from the block
     to ``x``, ``bkey2``: from ``x``), over the few wide intervals of ``Index.coarse``.
@@ -706,13 +722,13 @@ def block_bounds(index, x, r):
             out2[j] = min(out2[j], base + (gx2 * gx2 + gy2 * gy2) * inv3)
 
 
-@njit(inline="always")
+@njit(inline="always", refcounts=False)
 def _gap(lo, hi, value):
     """Distance from ``value`` to the interval ``[lo, hi]``."""
     return lo - value if value < lo else (value - hi if value > hi else 0.0)
 
 
-@njit(inline="always")
+@njit(inline="always", refcounts=False)
 def _interval_bound(ta, tb, dlx, dhx, dly, dhy, mlx, mhx, mly, mhy, av, ae):
     """``τa + (av + ae |e|²_min) / ...`` over ``τ`` in ``[ta, tb]`` (see :func:`box_bound`)."""
     # e over the box and [ta, tb]: [dl - max(τ mh), dh - min(τ ml)], per axis.
@@ -725,7 +741,7 @@ def _interval_bound(ta, tb, dlx, dhx, dly, dhy, mlx, mhx, mly, mhy, av, ae):
     return ta + (av + ae * (gx * gx + gy * gy) / (tb * tb)) / tb
 
 
-@njit
+@njit(refcounts=False)
 def box_bound(box, tau, j, x, backward, r, limit):
     r"""Lower bound on ``c*`` between every state in the box of block ``j`` (column ``j``
     of ``Index.bbox``, given as ``box``; ``tau`` is ``Index.tau``) and ``x``
@@ -787,7 +803,7 @@ def box_bound(box, tau, j, x, backward, r, limit):
     return ta if ta < best else best
 
 
-@njit
+@njit(refcounts=False)
 def _heap_push(keys, items, size, key, item):
     """Push ``item`` with ``key`` onto the binary min-heap of ``size`` entries."""
     j = size
@@ -803,7 +819,7 @@ def _heap_push(keys, items, size, key, item):
     return size + 1
 
 
-@njit
+@njit(refcounts=False)
 def _heap_pop(keys, items, size):
     """Remove the smallest entry of the min-heap of ``size`` entries; returns the new size."""
     size -= 1
@@ -826,7 +842,7 @@ def _heap_pop(keys, items, size):
     return size
 
 
-@njit
+@njit(refcounts=False)
 def nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g, lb):
     """:func:`nearest` through the :class:`Index`: the same ``k`` nodes (exact), for slots
     ``first .. n - 1``, opening only the blocks near ``x``.
@@ -929,7 +945,7 @@ def nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g, lb):
     return count
 
 
-@njit
+@njit(refcounts=False)
 def _prepare_bounds(tree, scratch, index, n, x, fp):
     """The bounds both neighbour queries for ``x`` need: in a small tree, every node's
     (the linear pass); in a large one, the blocks' and the pending nodes'."""
@@ -944,7 +960,7 @@ def _prepare_bounds(tree, scratch, index, n, x, fp):
     bounds_span(tree.xt, index.meta[0], n, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
 
 
-@njit
+@njit(refcounts=False)
 def _neighbors(tree, scratch, index, first, n, x, backward, fp, k, g, lb):
     """The ``k`` nearest (see :func:`nearest`): through the index in a large tree, by the
     bounds ``lb`` of the linear pass in a small one."""
@@ -954,11 +970,9 @@ def _neighbors(tree, scratch, index, first, n, x, backward, fp, k, g, lb):
     return nearest(tree, scratch, first, n, x, backward, r, k, lb, g)
 
 
-# The exact solve and the top-k insertion are two calls, on plain arrays and scalars:
-# an array that is live across a call which may raise (the solve) gets a reference-count
-# update around it, and a record or a row view one per field; this runs ~100 times per
-# query.
-@njit
+# The exact solve and the top-k insertion: leaves on plain arrays and scalars, run ~100
+# times per query.
+@njit(refcounts=False)
 def _solve_row(xs, i, x, backward, r):
     """``(tau*, c*)`` between node ``i`` (row of ``xs``) and ``x``, in the query's direction."""
     if backward:
@@ -966,7 +980,7 @@ def _solve_row(xs, i, x, backward, r):
     return solve_scalars(xs[i, 0] - x[0], xs[i, 1] - x[1], x[2], x[3], xs[i, 2], xs[i, 3], r)
 
 
-@njit
+@njit(refcounts=False)
 def _keep(keys, idx, taus, counters, count, k, c, i, tau):
     """Count one exact solve and insert its edge into the top-``k`` lists (an edge shorter
     than :data:`MIN_EDGE_DURATION` joins equal states and is left out)."""
@@ -976,7 +990,7 @@ def _keep(keys, idx, taus, counters, count, k, c, i, tau):
     return _insert_sorted(keys, idx, taus, count, k, c, i, tau)
 
 
-@njit
+@njit(refcounts=False)
 def fit_edge(x0, x1, tau, cost, fp, cbuf, counters):
     """The edge ``x0 -> x1`` made to fit the hard limits: the smallest duration ``>= tau``
     (``tau*``) at which the cubic keeps them (:func:`kinoplan.dynamics.limits.fit_duration`),
@@ -996,17 +1010,14 @@ def fit_edge(x0, x1, tau, cost, fp, cbuf, counters):
     return fitted, cost_at_pair(x0, x1, fitted, fp[FP_R])
 
 
-# Inlined: a record passed through a call costs a reference-count update per array (16
-# atomic operations for the 8 world arrays, ~0.2 us per edge check, what made an earlier
-# record attempt slower than positional arrays); inlined, the fields go straight to
-# edge_first_contact as positional arrays.
-@njit(inline="always")
-def edge_is_free(c, t_start, tau, counters, world):
+# Inlined: the world's fields go straight to edge_first_contact_into as positional arrays.
+@njit(inline="always", refcounts=False)
+def edge_is_free(c, t_start, tau, counters, world, buf):
     """The exact first-contact check of one edge at its real times against ``world`` (a
     :class:`~kinoplan.world.collision.PackedWorld`); the limits hold by construction,
     every edge comes from :func:`fit_edge`."""
     counters[CHECKS] += 1
-    hit = edge_first_contact(
+    hit = edge_first_contact_into(
         c,
         t_start,
         tau,
@@ -1018,11 +1029,12 @@ def edge_is_free(c, t_start, tau, counters, world):
         world.piece_growth,
         world.piece_owner,
         world.field,
+        buf,
     )
     return hit == math.inf
 
 
-@njit
+@njit(refcounts=False)
 def choose_parent(tree, scratch, x, count, bound, fp, world):
     """Lazy choose-parent (Algorithm 1, lines 5-8): sort candidates by cost-to-come plus
     edge cost, check the cheapest first and stop at the first free one.
@@ -1040,8 +1052,8 @@ def choose_parent(tree, scratch, x, count, bound, fp, world):
     taus = scratch.taus
     cbuf = scratch.cbuf
     # Re-key by total cost (insertion sort over <= k entries; k is O(log n)).
-    order = np.empty(count, dtype=np.int64)
-    total = np.empty(count)
+    order = scratch.porder
+    total = scratch.ptotal
     for j in range(count):
         tj = nf[C, idx[j]] + keys[j]
         m = j
@@ -1051,7 +1063,9 @@ def choose_parent(tree, scratch, x, count, bound, fp, world):
             m -= 1
         total[m] = tj
         order[m] = j
-    fitted = np.zeros(count, dtype=np.bool_)
+    fitted = scratch.pfitted
+    for j in range(count):
+        fitted[j] = False
     m = 0
     while m < count:
         if not total[m] < bound:
@@ -1076,20 +1090,20 @@ def choose_parent(tree, scratch, x, count, bound, fp, world):
                 total[p] = t_new
                 order[p] = j
                 continue
-        if edge_is_free(cbuf, nf[T, q], taus[j], tree.counters, world):
+        if edge_is_free(cbuf, nf[T, q], taus[j], tree.counters, world, scratch.hit):
             return j
         m += 1
     return -1
 
 
-@njit
+@njit(refcounts=False)
 def _attach(ni, child, parent):
     ni[PARENT, child] = parent
     ni[SIBLING, child] = ni[CHILD, parent]
     ni[CHILD, parent] = child
 
 
-@njit
+@njit(refcounts=False)
 def _detach(ni, child):
     parent = ni[PARENT, child]
     if parent < 0:
@@ -1105,7 +1119,7 @@ def _detach(ni, child):
     ni[PARENT, child] = -1
 
 
-@njit
+@njit(refcounts=False)
 def subtree_next(ni, m, top):
     """Next node after ``m`` in the pre-order walk of the subtree rooted at ``top``, or -1.
 
@@ -1122,7 +1136,7 @@ def subtree_next(ni, m, top):
     return -1
 
 
-@njit
+@njit(refcounts=False)
 def set_parent(tree, node, parent, tau, cost, cbuf):
     """Make ``parent`` the parent of ``node`` through the edge ``cbuf`` and recompute the
     arrival times and costs of ``node``'s whole subtree from their parents (pre-order)."""
@@ -1143,8 +1157,8 @@ def set_parent(tree, node, parent, tau, cost, cbuf):
         m = subtree_next(ni, m, node)
 
 
-@njit
-def subtree_free_when_shifted(tree, node, t_node, tnew, world):
+@njit(refcounts=False)
+def subtree_free_when_shifted(tree, node, t_node, tnew, world, buf):
     """Whether every edge below ``node`` is free when ``node`` arrives at ``t_node``.
 
     The edges keep their shape (states and durations do not change), only their times
@@ -1157,14 +1171,14 @@ def subtree_free_when_shifted(tree, node, t_node, tnew, world):
     m = subtree_next(ni, node, node)
     while m >= 0:
         t0 = tnew[ni[PARENT, m]]
-        if not edge_is_free(tree.ec[m], t0, nf[TAU, m], tree.counters, world):
+        if not edge_is_free(tree.ec[m], t0, nf[TAU, m], tree.counters, world, buf):
             return False
         tnew[m] = t0 + nf[TAU, m]
         m = subtree_next(ni, m, node)
     return True
 
 
-@njit
+@njit(refcounts=False)
 def connect_goal(tree, scratch, index, goal_slot, fp, k, world):
     """A goal sample ("direct sampling"): give the goal the cheapest free parent among its
     ``k`` nearest nodes if that beats its current cost. Adds no node."""
@@ -1181,7 +1195,7 @@ def connect_goal(tree, scratch, index, goal_slot, fp, k, world):
     return False
 
 
-@njit
+@njit(refcounts=False)
 def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
     """One iteration of Algorithm 1 for the state ``x``: choose a parent lazily, add the
     node, rewire its neighbours and the goal through it (lines 5-16).
@@ -1226,9 +1240,9 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
         tau, c = fit_edge(xn, xs[q], taus[j], keys[j], fp, cbuf, counters)
         if not nf[C, new] + c < nf[C, q]:
             continue
-        if not edge_is_free(cbuf, nf[T, new], tau, counters, world):
+        if not edge_is_free(cbuf, nf[T, new], tau, counters, world, scratch.hit):
             continue
-        if not subtree_free_when_shifted(tree, q, nf[T, new] + tau, scratch.tnew, world):
+        if not subtree_free_when_shifted(tree, q, nf[T, new] + tau, scratch.tnew, world, scratch.hit):
             counters[REWIRE_REJECTED] += 1
             continue
         set_parent(tree, q, new, tau, c, cbuf)
@@ -1239,14 +1253,14 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
     counters[SOLVES] += 1
     if tau >= MIN_EDGE_DURATION and nf[C, new] + c < nf[C, goal_slot]:
         tau, c = fit_edge(xn, xs[goal_slot], tau, c, fp, cbuf, counters)
-        if nf[C, new] + c < nf[C, goal_slot] and edge_is_free(cbuf, nf[T, new], tau, counters, world):
+        if nf[C, new] + c < nf[C, goal_slot] and edge_is_free(cbuf, nf[T, new], tau, counters, world, scratch.hit):
             if ni[PARENT, goal_slot] >= 0:
                 counters[REWIRES] += 1
             set_parent(tree, goal_slot, new, tau, c, cbuf)
     return True
 
 
-@njit
+@njit(refcounts=False)
 def grow(tree, scratch, index, world, fp, tree_size, samples, is_goal, seeds, max_iters):
     """Run up to ``max_iters`` iterations of Algorithm 1's loop (lines 3-16).
 
@@ -1294,7 +1308,7 @@ def grow(tree, scratch, index, world, fp, tree_size, samples, is_goal, seeds, ma
     return CHUNK_DONE
 
 
-@njit(inline="always")
-def check_edge(c, t_start, tau, counters, world):
+@njit(inline="always", refcounts=False)
+def check_edge(c, t_start, tau, counters, world, buf):
     """:func:`edge_is_free` as an entry point for the driver (direct edge, start check)."""
-    return edge_is_free(c, t_start, tau, counters, world)
+    return edge_is_free(c, t_start, tau, counters, world, buf)

@@ -46,7 +46,7 @@ from ..dynamics.double_integrator import solve_tau
 from ..errors import InvalidInputError
 from ..status import StopReason
 from ..trajectory import Trajectory
-from ..world.collision import PackedWorld
+from ..world.collision import PackedWorld, edge_first_contact
 from ..world.world import World
 from . import _kernels as K
 from .config import PlannerConfig
@@ -275,7 +275,7 @@ class _Run:
     def _point_in_contact(self, state: np.ndarray, t: float) -> bool:
         c = np.zeros((2, 4))
         c[:, 0] = state[:2]
-        return K.edge_first_contact(c, t, 0.0, *self.packed) < math.inf  # uncounted
+        return edge_first_contact(c, t, 0.0, *self.packed) < math.inf  # uncounted
 
     def start_is_valid(self) -> bool:
         """Inside the field and not in contact with an obstacle at ``start_time``."""
@@ -331,7 +331,7 @@ class _Run:
             return False
         cbuf = np.zeros((2, 4))
         fitted, cost = K.fit_edge(self.start, self.goal, tau, cost, self.fp, cbuf, self.counters)
-        if not K.check_edge(cbuf, self.start_time, fitted, self.counters, self.packed):
+        if not K.check_edge(cbuf, self.start_time, fitted, self.counters, self.packed, self.scratch.hit):
             return False
         K.set_parent(self.kt, self.goal_slot, 0, fitted, cost, cbuf)
         self.counters[K.FIRST_SOLUTION] = 0

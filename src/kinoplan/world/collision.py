@@ -107,6 +107,8 @@ ROOT_ITERATIONS = 80
 #: Subdivision depth cap (an interval of 2^-MAX_LEVEL of its edge is always small enough);
 #: only reached for edges longer than 2^60 TIME_RESOLUTION (~10^13 s), i.e. never in practice.
 MAX_LEVEL = 60
+#: Rows of the work array of :func:`edge_first_contact_into`: the subdivision stack and a scratch row.
+CONTACT_ROWS = MAX_LEVEL + 4
 
 DEGREE = 6
 
@@ -138,7 +140,7 @@ class PackedWorld(NamedTuple):
 _shift_scale = shift_scale_jit
 
 
-@njit
+@njit(refcounts=False)
 def _store_bernstein(p0, p1, p2, p3, p4, p5, p6, buf):
     """Write the degree-6 Bernstein coefficients of ``sum p_j w^j`` to ``buf[0, 2:9]``."""
     b0, b1, b2, b3, b4, b5, b6 = bernstein6_jit(p0, p1, p2, p3, p4, p5, p6)
@@ -151,7 +153,7 @@ def _store_bernstein(p0, p1, p2, p3, p4, p5, p6, buf):
     buf[0, 8] = b6
 
 
-@njit
+@njit(refcounts=False)
 def _positive(buf, row, stop):
     """True when the Bernstein coefficients ``buf[row, 2:stop]`` are all > 0 (NaN is not):
     ``stop = 9`` certifies the whole interval, ``stop = 8`` all but the last coefficient."""
@@ -161,7 +163,7 @@ def _positive(buf, row, stop):
     return True
 
 
-@njit
+@njit(refcounts=False)
 def _sign_variations(buf, row):
     """Sign changes in ``buf[row, 2:9]`` ignoring zeros; 99 if any is NaN."""
     count = 0
@@ -177,7 +179,7 @@ def _sign_variations(buf, row):
     return count
 
 
-@njit
+@njit(refcounts=False)
 def _bernstein_value(buf, row, w):
     """de Casteljau evaluation of the polynomial in ``buf[row, 2:9]`` at ``w`` (uses the scratch row)."""
     scratch = buf.shape[0] - 1
@@ -190,7 +192,7 @@ def _bernstein_value(buf, row, w):
     return buf[scratch, 2]
 
 
-@njit
+@njit(refcounts=False)
 def _single_root(buf, row, a, h):
     """The one root of ``f`` on ``[a, a + h]`` (``f(a) > 0 > f(a + h)``, one sign change).
 
@@ -231,7 +233,7 @@ def _single_root(buf, row, a, h):
     return a + lo * h
 
 
-@njit
+@njit(refcounts=False)
 def _earliest_nonpositive(buf, a0, h0, limit):
     """Earliest ``t`` in ``[a0, a0 + h0]`` with ``f(t) <= 0``, searching only before ``limit``.
 
@@ -282,7 +284,7 @@ def _earliest_nonpositive(buf, a0, h0, limit):
     return math.inf
 
 
-@njit
+@njit(refcounts=False)
 def _field_first_contact(c, t_start, duration, field, buf, best):
     """Earliest time the centre is on or beyond a field line, before ``best``."""
     for ax in range(2):
@@ -335,7 +337,30 @@ def edge_first_contact(
         ``|p(t) - centre_j(t)| <= radius_j(t)`` for some piece ``j``, or with the centre on
         or beyond a field line; ``inf`` if none. See the module docstring for the method.
     """
-    buf = np.empty((MAX_LEVEL + 4, 10))
+    buf = np.empty((CONTACT_ROWS, 10))
+    return edge_first_contact_into(
+        c, t_start, duration, piece_lo, piece_hi, piece_origin, piece_coeffs, piece_radius, piece_growth,
+        piece_owner, field, buf,
+    )  # fmt: skip
+
+
+@njit(refcounts=False)
+def edge_first_contact_into(
+    c,
+    t_start,
+    duration,
+    piece_lo,
+    piece_hi,
+    piece_origin,
+    piece_coeffs,
+    piece_radius,
+    piece_growth,
+    piece_owner,
+    field,
+    buf,
+):
+    """:func:`edge_first_contact` with its work array ``buf`` (:data:`CONTACT_ROWS`, 10)
+    given, so that it allocates nothing (the planner's loop keeps one in its scratch)."""
     best = _field_first_contact(c, t_start, duration, field, buf, math.inf)
     t_end = t_start + duration
     for j in range(piece_lo.shape[0]):
