@@ -492,15 +492,12 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
     guess was low), the nodes left out are tried too. Fills ``scratch.keys`` (edge costs,
     ascending), ``idx``, ``taus`` and returns the count.
     """
-    return _nearest_linear(
-        tree.xs, tree.counters, tree.guess, scratch.keys, scratch.idx, scratch.taus,
-        scratch.order, scratch.cand, scratch.bucket, first, n, x, backward, r, k, lb, g,
-    )  # fmt: skip
-
-
-@njit(refcounts=False)
-def _nearest_linear(xs, counters, guess, keys, sidx, taus, order, cand, bucket, first, n, x, backward, r, k, lb, g):
-    """:func:`nearest` on the tree's and the scratch's arrays."""
+    xs = tree.xs
+    counters = tree.counters
+    guess = tree.guess
+    keys = scratch.keys
+    sidx = scratch.idx
+    taus = scratch.taus
     count = 0
     m = n - first
     cut = guess[g] * GUESS_MARGIN
@@ -514,9 +511,7 @@ def _nearest_linear(xs, counters, guess, keys, sidx, taus, order, cand, bucket, 
     else:
         lo = 0.0
         for _ in range(GUESS_ROUNDS):
-            count = _nearest_band(
-                xs, counters, keys, sidx, taus, order, cand, bucket, first, n, x, backward, r, k, lb, lo, cut, count
-            )
+            count = _nearest_band(tree, scratch, first, n, x, backward, r, k, lb, lo, cut, count)
             if count == k and keys[k - 1] <= cut * LB_SLACK:
                 break  # every node left has a bound, and so a cost, above the k-th best
             lo = cut
@@ -533,9 +528,17 @@ def _nearest_linear(xs, counters, guess, keys, sidx, taus, order, cand, bucket, 
 
 
 @njit(refcounts=False)
-def _nearest_band(xs, counters, keys, sidx, taus, order, cand, bucket, first, n, x, backward, r, k, lb, lo, hi, count):
+def _nearest_band(tree, scratch, first, n, x, backward, r, k, lb, lo, hi, count):
     """One round of :func:`nearest`: the nodes with ``lo <= lb < hi``, counting-sorted
     into :data:`N_BUCKETS` buckets of the bound and solved bucket by bucket."""
+    xs = tree.xs
+    counters = tree.counters
+    keys = scratch.keys
+    sidx = scratch.idx
+    taus = scratch.taus
+    order = scratch.order
+    cand = scratch.cand
+    bucket = scratch.bucket
     c = 0
     for i in range(first, n):
         v = lb[i]
