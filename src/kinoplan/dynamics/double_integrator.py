@@ -134,8 +134,8 @@ def solve_pair(x0, x1, r):
 def solve_scalars(dpx, dpy, v0x, v0y, v1x, v1y, r):
     """:func:`solve_pair` from the position step ``x1 - x0`` and the two velocities.
 
-    The planner's neighbour search calls it on rows of its node array: passing scalars
-    instead of a row view spares the compiled loop a reference-count update per solve.
+    The planner's neighbour search calls it on the rows of its node array, the steps
+    taken in the query's direction.
     """
     a = dpx * dpx + dpy * dpy
     b = dpx * (v0x + v1x) + dpy * (v0y + v1y)
