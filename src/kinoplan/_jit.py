@@ -157,9 +157,12 @@ if _MODE != "0":
         if not COLD_CACHE:
             # Numba's (private) switch for its reference-counting runtime; checked, so a
             # Numba without it compiles the same code with reference counts.
-            from numba.core.cpu import CPUTargetOptions as _options
+            try:
+                from numba.core.cpu import CPUTargetOptions as _options
 
-            _HAS_NRT_SWITCH = hasattr(_options, "_nrt")
+                _HAS_NRT_SWITCH = hasattr(_options, "_nrt")
+            except ImportError:  # pragma: no cover - a Numba that moved its options
+                _HAS_NRT_SWITCH = False
 
             def njit(*args, **kwargs):
                 kwargs.setdefault("cache", True)
