@@ -108,3 +108,37 @@ def test_subtree_walk_and_reparenting():
     K._attach(ni, 3, 5)
     assert sorted(walk(1)) == [1, 2] and sorted(walk(5)) == [3, 4, 5]
     assert ni[K.PARENT, 3] == 5
+
+
+@pytest.mark.parametrize("n_nodes", [1, 20, 150])
+def test_goal_neighbours_are_the_exact_nearest_to_the_goal(n_nodes):
+    """The goal's list is kept up as nodes arrive (in insert_state) or caught up when a
+    goal sample comes (the root, and nodes added without it): it must equal brute force,
+    equal states (edges shorter than MIN_EDGE_DURATION) left out."""
+    rng = np.random.default_rng(n_nodes)
+    r = 0.5
+    cap = 200
+    xs = _states(rng, n_nodes)
+    goal = _states(rng, 1)[0]
+    xs[n_nodes // 2] = goal  # a node at the goal: no edge to it
+    tree, scratch = K.new_tree(cap), K.new_scratch(cap)
+    goal_slot = cap - 1
+    tree.xs[:n_nodes] = xs
+    tree.xs[goal_slot] = goal
+    tree.counters[K.N_NODES] = n_nodes
+    tau, cost = solve_tau(xs, goal[None], r)
+    cost = np.where(tau >= K.MIN_EDGE_DURATION, cost, np.inf)
+    order = np.argsort(cost, kind="stable")
+    # Half the nodes entered one by one, as insert_state enters them; the rest caught up.
+    for i in range(n_nodes // 2):
+        K._list_for_goal(tree, i, float(tau[i]), float(cost[i]))
+    for k in (1, 7, K.MAX_NEIGHBORS):
+        count = K.goal_neighbors(tree, scratch, goal_slot, r, k)
+        want = min(k, int(np.isfinite(cost).sum()))
+        assert count == want
+        np.testing.assert_allclose(scratch.keys[:count], cost[order[:count]], rtol=1e-12)
+        np.testing.assert_array_equal(scratch.idx[:count], order[:count])
+        np.testing.assert_allclose(scratch.taus[:count], tau[order[:count]], rtol=1e-12)
+    assert tree.counters[K.GOAL_LISTED] == n_nodes
+    # Only the nodes not entered before were solved.
+    assert tree.counters[K.SOLVES] == n_nodes - n_nodes // 2

@@ -29,7 +29,8 @@ Tree layout (``cap`` slots; the goal lives in the last slot, ``cap - 1``)
 ``ni``     int64 (3, cap)      rows ``PARENT``, ``CHILD`` (first child), ``SIBLING``
                                (next sibling); ``-1`` for none
 ``ec``     float64 (cap, 2, 4) cubic coefficients of the edge from the parent (local time)
-``counters`` int64 (N_COUNTERS,), ``guess`` float64 (3,): see below
+``counters`` int64 (N_COUNTERS,), ``guess`` float64 (2,): see below
+``gkeys``, ``gidx``, ``gtaus`` (MAX_NEIGHBORS,): the goal's nearest nodes (connect_goal)
 
 Invariants kept by every operation: ``T[i] = T[parent] + TAU[i]``, ``C[i] = C[parent] +
 EC[i]`` (computed, never accumulated), and every edge is collision-free when driven at
@@ -107,7 +108,9 @@ FIRST_SOLUTION = 10  # iteration at which the goal was first reached (-1: not ye
 LIMIT_FITTED = 11  # candidate edges stretched to fit the hard limits
 INDEX_BOXES = 12  # blocks whose full box bound an indexed query computed
 INDEX_STATES = 13  # states whose bound an indexed query computed
-N_COUNTERS = 14
+GOAL_LISTED = 14  # nodes 0 .. GOAL_LISTED - 1 are in the goal's neighbour list (Tree.gkeys)
+GOAL_COUNT = 15  # entries of that list
+N_COUNTERS = 16
 
 # fp (float parameters)
 FP_R = 0
@@ -196,7 +199,10 @@ class Tree(NamedTuple):
     ni: np.ndarray
     ec: np.ndarray
     counters: np.ndarray
-    guess: np.ndarray  # previous k-th neighbour costs per query kind (see nearest)
+    guess: np.ndarray  # previous k-th neighbour costs of the two query kinds (see nearest)
+    gkeys: np.ndarray  # float64 (MAX_NEIGHBORS,) the goal's nearest nodes: c*(node, goal), ascending
+    gidx: np.ndarray  # int64 (MAX_NEIGHBORS,) their slots
+    gtaus: np.ndarray  # float64 (MAX_NEIGHBORS,) their edge durations
 
 
 class Scratch(NamedTuple):
@@ -231,7 +237,10 @@ def new_tree(cap: int) -> Tree:
         ni=np.full((3, cap), -1, dtype=np.int64),
         ec=np.zeros((cap, 2, 4)),
         counters=counters,
-        guess=np.zeros(3),
+        guess=np.zeros(2),
+        gkeys=np.empty(MAX_NEIGHBORS),
+        gidx=np.empty(MAX_NEIGHBORS, dtype=np.int64),
+        gtaus=np.empty(MAX_NEIGHBORS),
     )
 
 
@@ -321,6 +330,9 @@ def grown_tree(tree: Tree, cap: int) -> Tree:
     out = new_tree(cap)
     out.counters[:] = tree.counters
     out.guess[:] = tree.guess
+    out.gkeys[:] = tree.gkeys
+    out.gidx[:] = tree.gidx
+    out.gtaus[:] = tree.gtaus
     out.xs[:n] = tree.xs[:n]
     out.xt[:, :n] = tree.xt[:, :n]
     out.nf[:, :n] = tree.nf[:, :n]
@@ -1182,13 +1194,51 @@ def subtree_free_when_shifted(tree, node, t_node, tnew, world, buf):
 
 
 @njit(refcounts=False)
-def connect_goal(tree, scratch, index, goal_slot, fp, k, world):
+def _list_for_goal(tree, i, tau, c):
+    """Enter node ``i``, with its edge ``(tau, c) = (τ*, c*)(node, goal)``, into the goal's
+    neighbour list: the :data:`MAX_NEIGHBORS` nearest nodes, ascending, so that the ``k``
+    nearest are its first ``k`` entries (an edge shorter than :data:`MIN_EDGE_DURATION`
+    joins equal states and is left out, as in every neighbour query)."""
+    counters = tree.counters
+    counters[GOAL_LISTED] = i + 1
+    if tau >= MIN_EDGE_DURATION:
+        counters[GOAL_COUNT] = _insert_sorted(
+            tree.gkeys, tree.gidx, tree.gtaus, counters[GOAL_COUNT], MAX_NEIGHBORS, c, i, tau
+        )
+
+
+@njit(refcounts=False)
+def goal_neighbors(tree, scratch, goal_slot, r, k):
+    """The ``k`` nodes nearest to the goal by ``c*(node, goal)`` into the scratch lists;
+    returns the count.
+
+    The goal and the nodes never move, so each node's edge to the goal is solved once,
+    when :func:`insert_state` tries it as a rewiring candidate, and kept in a sorted list
+    (nodes added otherwise, the root among them, are solved here): a goal sample needs no
+    neighbour search.
+    """
+    counters = tree.counters
+    xs = tree.xs
+    goal = xs[goal_slot]
+    for i in range(counters[GOAL_LISTED], counters[N_NODES]):
+        tau, c = _solve_row(xs, i, goal, True, r)
+        counters[SOLVES] += 1
+        _list_for_goal(tree, i, tau, c)
+    count = min(k, counters[GOAL_COUNT])
+    for j in range(count):
+        scratch.keys[j] = tree.gkeys[j]
+        scratch.idx[j] = tree.gidx[j]
+        scratch.taus[j] = tree.gtaus[j]
+    return count
+
+
+@njit(refcounts=False)
+def connect_goal(tree, scratch, goal_slot, fp, k, world):
     """A goal sample ("direct sampling"): give the goal the cheapest free parent among its
-    ``k`` nearest nodes if that beats its current cost. Adds no node."""
-    n = tree.counters[N_NODES]
+    ``k`` nearest nodes (:func:`goal_neighbors`) if that beats its current cost. Adds no
+    node."""
     goal = tree.xs[goal_slot]
-    _prepare_bounds(tree, scratch, index, n, goal, fp)
-    count = _neighbors(tree, scratch, index, 0, n, goal, True, fp, k, 2, scratch.lb)
+    count = goal_neighbors(tree, scratch, goal_slot, fp[FP_R], k)
     j = choose_parent(tree, scratch, goal, count, tree.nf[C, goal_slot], fp, world)
     if j >= 0:
         if tree.ni[PARENT, goal_slot] >= 0:
@@ -1254,6 +1304,8 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
     # The goal is always among the rewiring candidates (Algorithm 1, line 9: T ∪ {q_goal}).
     tau, c = solve_pair(xn, xs[goal_slot], r)
     counters[SOLVES] += 1
+    if counters[GOAL_LISTED] == new:
+        _list_for_goal(tree, new, tau, c)
     if tau >= MIN_EDGE_DURATION and nf[C, new] + c < nf[C, goal_slot]:
         tau, c = fit_edge(xn, xs[goal_slot], tau, c, fp, cbuf, counters)
         if nf[C, new] + c < nf[C, goal_slot] and edge_is_free(cbuf, nf[T, new], tau, counters, world, scratch.hit):
@@ -1299,7 +1351,7 @@ def grow(tree, scratch, index, world, fp, tree_size, samples, is_goal, seeds, ma
             goal_sample = is_goal[pos]
         if goal_sample:
             counters[GOAL_SAMPLES] += 1
-            connect_goal(tree, scratch, index, goal_slot, fp, k, world)
+            connect_goal(tree, scratch, goal_slot, fp, k, world)
         else:
             insert_state(tree, scratch, index, x, goal_slot, fp, k, world)
         counters[ITER] += 1
