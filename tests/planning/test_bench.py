@@ -21,7 +21,7 @@ def test_quick_benchmark_writes_figures_and_json(tmp_path, warm_planner, capsys)
     (query,) = saved["neighbour_queries"]
     assert query["tree_size"] == 300 and query["linear_us"] > 0 and query["index_us"] > 0
     assert query["linear_check"] == query["index_check"] > 0
-    assert query["bound_pass_ns_per_node"] > 0
+    assert query["bound_pass_ns_per_node"] > 0 and query["bound_pass_single_ns_per_node"] > 0
     assert "nodes" in capsys.readouterr().out
 
 

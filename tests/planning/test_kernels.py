@@ -142,3 +142,50 @@ def test_goal_neighbours_are_the_exact_nearest_to_the_goal(n_nodes):
     assert tree.counters[K.GOAL_LISTED] == n_nodes
     # Only the nodes not entered before were solved.
     assert tree.counters[K.SOLVES] == n_nodes - n_nodes // 2
+
+
+@pytest.mark.parametrize("r", [0.05, 0.5, 2.0])
+@pytest.mark.parametrize("extent, speed", [(11.0, 3.0), (60.0, 3.0), (20.0, 12.0), (400.0, 1.0)])
+def test_single_precision_bounds_stay_below_the_double_precision_ones(r, extent, speed):
+    """bounds_span32 minus single_margin never exceeds bounds_span (itself below c*),
+    also for positions that nearly coincide (around SINGLE_MIN_DISTANCE and 0),
+    positions far from the root, and fast states."""
+    rng = np.random.default_rng(int(extent * speed * 100 * r))
+    n = 3000
+    sqrt_r, a = math.sqrt(r), 3.0 / (32.0 * math.sqrt(r))
+    root = rng.uniform(-extent, extent, 2)
+    xs = np.empty((n, 4))
+    xs[:, :2] = root + rng.uniform(-extent, extent, (n, 2))
+    xs[:, 2:] = rng.uniform(-speed, speed, (n, 2))
+    xs[0, :2] = root
+    tree = K.new_tree(n + 1)
+    tree.xs[:n] = xs
+    tree.xt[:, :n] = xs.T
+    lb, lb2 = np.empty(n), np.empty(n)
+    lb32, lb232 = np.empty(n, np.float32), np.empty(n, np.float32)
+    worst = -np.inf
+    for trial in range(40):
+        x = np.concatenate([root + rng.uniform(-extent, extent, 2), rng.uniform(-speed, speed, 2)])
+        # Near neighbours of the query: at the distance where the pass changes its
+        # rule, just inside and outside it, and nearly on top of it.
+        m = 200
+        ring = rng.choice([0.0, 1e-7, 1e-3, 0.5, 0.999, 1.0, 1.001, 2.0], m) * K.SINGLE_MIN_DISTANCE
+        angle = rng.uniform(0.0, 2.0 * math.pi, m)
+        near = slice(1 + trial * m % (n - m - 1), 1 + trial * m % (n - m - 1) + m)
+        tree.xs[near, 0] = x[0] + ring * np.cos(angle)
+        tree.xs[near, 1] = x[1] + ring * np.sin(angle)
+        tree.xt[:, :n] = tree.xs[:n].T
+        tree.counters[K.SINGLE_N] = 0  # re-copy the moved nodes
+        tree.ext[:] = 0.0
+        margin = K.single_margin(tree, n, x, r)
+        K.bounds_span32(tree.xt32, 0, n, x, tree.xs[0], sqrt_r, a, margin, lb32, lb232)
+        K.lower_bounds(tree.xt, n, x, sqrt_r, a, lb, lb2)
+        worst = max(worst, np.max(lb32 - lb * (1 + 1e-12)), np.max(lb232 - lb2 * (1 + 1e-12)))
+        assert worst <= 0.0, (trial, worst, margin)
+    _, c_to = solve_tau(tree.xs[:n], x[None], r)
+    _, c_from = solve_tau(x[None], tree.xs[:n], r)
+    assert np.all(lb32 <= c_to * (1 + 1e-9)) and np.all(lb232 <= c_from * (1 + 1e-9))
+    # The margin is not vacuous where the planner uses it: on the field, below 2 % of a
+    # typical k-th cost.
+    if extent <= 11.0 and speed <= 3.0 and r == 0.5:
+        assert margin < 0.02 * 2.5

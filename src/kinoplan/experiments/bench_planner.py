@@ -163,10 +163,10 @@ def _query_pairs(tree, scratch, index, xs, fp, k):
     n = tree.counters[K.N_NODES]
     total = 0.0
     for q in range(xs.shape[0]):
-        K._prepare_bounds(tree, scratch, index, n, xs[q], fp)
-        c = K._neighbors(tree, scratch, index, 0, n, xs[q], True, fp, k, 0, scratch.lb)
+        single = K._prepare_bounds(tree, scratch, index, n, xs[q], fp)
+        c = K._neighbors(tree, scratch, index, 0, n, xs[q], True, fp, k, 0, single)
         total += scratch.keys[c - 1]
-        c = K._neighbors(tree, scratch, index, 1, n, xs[q], False, fp, k, 1, scratch.lb2)
+        c = K._neighbors(tree, scratch, index, 1, n, xs[q], False, fp, k, 1, single)
         total += scratch.keys[c - 1]
     return total
 
@@ -207,6 +207,16 @@ def _queries_us(sizes, n_queries: int, repeats: int) -> list:
                 K.lower_bounds(tree.xt, nodes, x, sqrt_r, 3.0 / (32.0 * sqrt_r), scratch.lb, scratch.lb2)
             best = min(best, time.thread_time() - t)
         row["bound_pass_ns_per_node"] = 1e9 * best / (50 * nodes)
+        best = math.inf
+        a_coef = 3.0 / (32.0 * sqrt_r)
+        margins = [K.single_margin(tree, nodes, x, fp[K.FP_R]) for x in xs[:50]]  # O(1) each, once copied
+        origin = tree.xs[0].copy()
+        for _ in range(repeats):
+            t = time.thread_time()
+            for x, margin in zip(xs[:50], margins):
+                K.bounds_span32(tree.xt32, 0, nodes, x, origin, sqrt_r, a_coef, margin, scratch.lb32, scratch.lb232)
+            best = min(best, time.thread_time() - t)
+        row["bound_pass_single_ns_per_node"] = 1e9 * best / (50 * nodes)
         rows.append(row)
     return rows
 
@@ -421,10 +431,13 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
     by_size = {row["tree_size"]: row["us_per_node"] for row in scaling}
     if 1000 in by_size and 10000 in by_size:
         print(f"time per node 1000 -> 10000 nodes: x{by_size[10000] / by_size[1000]:.2f}")
-    print("\nneighbour queries, one iteration's two (CPU, one core): nodes, linear us, index us, bound pass ns/node")
+    print(
+        "\nneighbour queries, one iteration's two (CPU, one core): nodes, linear us, index us, "
+        "bound pass ns/node in double and in single precision"
+    )
     for row in queries:
         lin, idx, bound = row["linear_us"], row["index_us"], row["bound_pass_ns_per_node"]
-        print(f"{row['tree_size']:>6} {lin:10.1f} {idx:10.1f} {bound:8.2f}")
+        print(f"{row['tree_size']:>6} {lin:10.1f} {idx:10.1f} {bound:8.2f} {row['bound_pass_single_ns_per_node']:8.2f}")
     print(
         f"edge check, compiled loop: {edge_check['records_us']:.3f} us/edge through the planner's records, "
         f"{edge_check['positional_us']:.3f} us/edge positional (collision kernel)"

@@ -60,6 +60,14 @@ both directions (of the two, one has ``b = 0``, whose time terms are multiples o
 quartic solve (``solve_pair``); at 1000 nodes it leaves ~50 exact
 solves per neighbour query instead of 1000.
 
+From :data:`SINGLE_MIN_NODES` nodes the same pass runs in single precision
+(:func:`bounds_span32`, eight lanes instead of four: ~2 ns per node in a compiled loop),
+less an error margin (:func:`single_margin`) derived from the rounding of float32 and
+the magnitudes of the states, positions taken from the root's. On the field the margin
+is ~0.015 in cost units, ~100 times the largest error measured, and the pass is used
+only while the margin stays below :data:`SINGLE_MAX_MARGIN` of the k-th cost, so the
+bound is hardly looser. The neighbours found are the same.
+
 Neighbour queries visit the nodes whose bound is below a cut (from the previous query's
 ``k``-th cost) in (nearly) rising order of the bound, by a counting sort into buckets,
 so they stop soon after the ``k`` nearest are found.
@@ -110,7 +118,8 @@ INDEX_BOXES = 12  # blocks whose full box bound an indexed query computed
 INDEX_STATES = 13  # states whose bound an indexed query computed
 GOAL_LISTED = 14  # nodes 0 .. GOAL_LISTED - 1 are in the goal's neighbour list (Tree.gkeys)
 GOAL_COUNT = 15  # entries of that list
-N_COUNTERS = 16
+SINGLE_N = 16  # nodes 0 .. SINGLE_N - 1 are copied into Tree.xt32 (single precision)
+N_COUNTERS = 17
 
 # fp (float parameters)
 FP_R = 0
@@ -189,6 +198,21 @@ TINY = 1e-300
 #: the bound never changes which neighbours are found.
 LB_SLACK = 1.0 - 1e-9
 
+#: Trees of at least this many nodes bound their neighbours in single precision
+#: (:func:`bounds_span32`, ~3 times as fast per node) when its error margin allows; below,
+#: the pass is a small part of an iteration and runs in double precision.
+SINGLE_MIN_NODES = 256
+#: The single-precision pass is used only when its error margin (:func:`single_margin`)
+#: is below this fraction [-] of the previous queries' k-th cost: the bounds it leaves are
+#: then at most that much looser, so hardly an exact solve more is needed.
+SINGLE_MAX_MARGIN = 0.02
+#: Below this distance [m] between positions the single-precision pass does not trust
+#: the direction of ``Δp`` (its rounding error would swing the along and across
+#: components) and bounds by the velocity term alone, ``2 sqrt(r) |Δv| <= c*``.
+SINGLE_MIN_DISTANCE = 0.1
+#: Unit roundoff of float32.
+_U32 = 2.0**-24
+
 
 class Tree(NamedTuple):
     """The tree's arrays (layout in the module docstring); ``cap`` slots, goal last."""
@@ -203,6 +227,8 @@ class Tree(NamedTuple):
     gkeys: np.ndarray  # float64 (MAX_NEIGHBORS,) the goal's nearest nodes: c*(node, goal), ascending
     gidx: np.ndarray  # int64 (MAX_NEIGHBORS,) their slots
     gtaus: np.ndarray  # float64 (MAX_NEIGHBORS,) their edge durations
+    xt32: np.ndarray  # float32 (4, cap) node states, positions from the root's (bounds_span32)
+    ext: np.ndarray  # float64 (2,) largest |position - root's| and |velocity| component in xt32
 
 
 class Scratch(NamedTuple):
@@ -224,6 +250,8 @@ class Scratch(NamedTuple):
     ptotal: np.ndarray  # float64 (MAX_NEIGHBORS,) their totals
     pfitted: np.ndarray  # bool (MAX_NEIGHBORS,) whether an edge was fitted to the limits
     hit: np.ndarray  # float64 (CONTACT_ROWS, 10) work array of the edge check
+    lb32: np.ndarray  # float32 (cap,) bounds on c*(node, x) from bounds_span32
+    lb232: np.ndarray  # float32 (cap,) bounds on c*(x, node) from bounds_span32
 
 
 def new_tree(cap: int) -> Tree:
@@ -241,6 +269,8 @@ def new_tree(cap: int) -> Tree:
         gkeys=np.empty(MAX_NEIGHBORS),
         gidx=np.empty(MAX_NEIGHBORS, dtype=np.int64),
         gtaus=np.empty(MAX_NEIGHBORS),
+        xt32=np.zeros((4, cap), dtype=np.float32),
+        ext=np.zeros(2),
     )
 
 
@@ -260,6 +290,8 @@ def new_scratch(cap: int) -> Scratch:
         ptotal=np.empty(MAX_NEIGHBORS),
         pfitted=np.zeros(MAX_NEIGHBORS, dtype=np.bool_),
         hit=np.empty((CONTACT_ROWS, 10)),
+        lb32=np.empty(cap, dtype=np.float32),
+        lb232=np.empty(cap, dtype=np.float32),
     )
 
 
@@ -333,6 +365,8 @@ def grown_tree(tree: Tree, cap: int) -> Tree:
     out.gkeys[:] = tree.gkeys
     out.gidx[:] = tree.gidx
     out.gtaus[:] = tree.gtaus
+    out.xt32[:, :n] = tree.xt32[:, :n]
+    out.ext[:] = tree.ext
     out.xs[:n] = tree.xs[:n]
     out.xt[:, :n] = tree.xt[:, :n]
     out.nf[:, :n] = tree.nf[:, :n]
@@ -487,6 +521,131 @@ def bounds_span(xt, lo, hi, x, sqrt_r, a_coef, lb_to, lb_from):
         # node -> x has b = max(bs, 0), x -> node b = max(-bs, 0).
         lb_to[i] = best if bs > 0.0 else best0
         lb_from[i] = best0 if bs > 0.0 else best
+
+
+@njit(refcounts=False)
+def single_margin(tree, n, x, r):
+    """Copy nodes ``SINGLE_N .. n - 1`` into ``xt32`` and return the absolute error margin
+    [cost units] that makes :func:`bounds_span32` a lower bound for the query ``x``.
+
+    The margin follows the rounding of the float32 pass, bounded from the largest
+    position (from the root's) and velocity component ``M``, ``V`` among the nodes and
+    ``x``, with ``u = 2^-24``: each difference is off by at most ``4uM`` (``4uV``), the
+    distance ``D`` by ``16uM``; beyond :data:`SINGLE_MIN_DISTANCE` (``D_min``) the
+    direction of ``Δp`` turns by at most ``θ = 32uM / D_min``, so the along and across
+    speeds move by ``ε_b = 1.5Vθ + 8uV``, the velocity term by
+    ``ε_s = 2sqrt(r)(3.5ε_b + 12uV)``, the time terms by ``ε_b / (2a) + 16uM /
+    sqrt(4a D_min)``; and the arithmetic of the pass adds at most ``64u`` times its
+    largest terms. Each factor is rounded up.
+    """
+    xs = tree.xs
+    xt32 = tree.xt32
+    ext = tree.ext
+    ox = xs[0, 0]
+    oy = xs[0, 1]
+    for i in range(tree.counters[SINGLE_N], n):
+        px = xs[i, 0] - ox
+        py = xs[i, 1] - oy
+        xt32[0, i] = px
+        xt32[1, i] = py
+        xt32[2, i] = xs[i, 2]
+        xt32[3, i] = xs[i, 3]
+        ext[0] = max(ext[0], abs(px), abs(py))
+        ext[1] = max(ext[1], abs(xs[i, 2]), abs(xs[i, 3]))
+    tree.counters[SINGLE_N] = n
+    m = max(ext[0], abs(x[0] - ox), abs(x[1] - oy))
+    v = max(ext[1], abs(x[2]), abs(x[3]))
+    sqrt_r = math.sqrt(r)
+    a_coef = 3.0 / (32.0 * sqrt_r)
+    u = _U32
+    eps_d = 16.0 * u * m
+    theta = 2.0 * eps_d / SINGLE_MIN_DISTANCE
+    eps_b = 1.5 * v * theta + 8.0 * u * v
+    eps_s = 2.0 * sqrt_r * (3.5 * eps_b + 12.0 * u * v)
+    time_terms = eps_b * 0.5 / a_coef + eps_d / math.sqrt(4.0 * a_coef * SINGLE_MIN_DISTANCE)
+    largest = v / a_coef + 2.0 * sqrt_r * v * math.sqrt(32.0) + math.sqrt(3.0 * m / a_coef) + 1.0
+    return time_terms + eps_s + 64.0 * u * largest
+
+
+@njit(refcounts=False)
+def bounds_span32(xt32, lo, hi, x, origin, sqrt_r, a_coef, margin, lb_to, lb_from):
+    """:func:`bounds_span` in single precision, minus the error ``margin``
+    (:func:`single_margin`): lower bounds on ``c*`` all the same, ~3 times as fast.
+
+    ``xt32`` holds positions from ``origin`` (the root's), so that their magnitudes and
+    the rounding stay small. Below :data:`SINGLE_MIN_DISTANCE` the direction of ``Δp`` is
+    not trusted and the bound is the velocity term ``2 sqrt(r) |Δv|`` alone.
+    """
+    f4 = np.float32
+    X = xt32[0]
+    Y = xt32[1]
+    VX = xt32[2]
+    VY = xt32[3]
+    x1 = f4(x[0] - origin[0])
+    y1 = f4(x[1] - origin[1])
+    vx1 = f4(x[2])
+    vy1 = f4(x[3])
+    tsr = f4(2.0 * sqrt_r)
+    a1d = 4.0 * a_coef / (0.25 * 0.5)
+    a2d = 4.0 * a_coef / (0.5 * math.sqrt(0.5))
+    a3d = 4.0 * a_coef / (0.75 * math.sqrt(0.75))
+    a4d = 4.0 * a_coef
+    a1, a2, a3, a4 = f4(a1d), f4(a2d), f4(a3d), f4(a4d)
+    s1, s2, s3 = f4(math.sqrt(0.75)), f4(math.sqrt(0.5)), f4(0.5)
+    c1, c2 = f4(2.0 / math.sqrt(a1d)), f4(2.0 / math.sqrt(a2d))
+    c3, c4 = f4(2.0 / math.sqrt(a3d)), f4(2.0 / math.sqrt(a4d))
+    i1, i2, i3, i4 = f4(2.0 / a1d), f4(2.0 / a2d), f4(2.0 / a3d), f4(2.0 / a4d)
+    k1, k2, k3 = f4(4.0), f4(2.0), f4(4.0 / 3.0)
+    half, twelve, one, zero = f4(0.5), f4(12.0), f4(1.0), f4(0.0)
+    dmin2 = f4(SINGLE_MIN_DISTANCE * SINGLE_MIN_DISTANCE)
+    keep = f4(1.0 - 64.0 * _U32)
+    sub = f4(margin)
+    for i in range(lo, hi):
+        dpx = x1 - X[i]
+        dpy = y1 - Y[i]
+        dvx = vx1 - VX[i]
+        dvy = vy1 - VY[i]
+        vbx = half * (VX[i] + vx1)
+        vby = half * (VY[i] + vy1)
+        d2 = dpx * dpx + dpy * dpy
+        d = math.sqrt(d2)
+        far = d2 >= dmin2
+        inv = one / (d if far else one)
+        bs = (vbx * dpx + vby * dpy) * inv
+        perp = (vbx * dpy - vby * dpx) * inv
+        q = dvx * dvx + dvy * dvy
+        s = tsr * math.sqrt(q + twelve * perp * perp)
+        # The terms of bounds_span, term by term.
+        b = abs(bs)
+        best = s
+        bw = k1 * b
+        v = i1 * (math.sqrt(bw * bw + a1 * d) - bw) + s * s1
+        best = v if v > best else best
+        bw = k2 * b
+        v = i2 * (math.sqrt(bw * bw + a2 * d) - bw) + s * s2
+        best = v if v > best else best
+        bw = k3 * b
+        v = i3 * (math.sqrt(bw * bw + a3 * d) - bw) + s * s3
+        best = v if v > best else best
+        v = i4 * (math.sqrt(b * b + a4 * d) - b)
+        best = v if v > best else best
+        rd = math.sqrt(d)
+        best0 = s
+        v = c1 * rd + s * s1
+        best0 = v if v > best0 else best0
+        v = c2 * rd + s * s2
+        best0 = v if v > best0 else best0
+        v = c3 * rd + s * s3
+        best0 = v if v > best0 else best0
+        v = c4 * rd
+        best0 = v if v > best0 else best0
+        near = tsr * math.sqrt(q)
+        t = best if bs > zero else best0
+        f = best0 if bs > zero else best
+        t = (t if far else near) * keep - sub
+        f = (f if far else near) * keep - sub
+        lb_to[i] = t if t > zero else zero
+        lb_from[i] = f if f > zero else zero
 
 
 @njit(refcounts=False)
@@ -963,25 +1122,37 @@ def nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g, lb):
 @njit(refcounts=False)
 def _prepare_bounds(tree, scratch, index, n, x, fp):
     """The bounds both neighbour queries for ``x`` need: in a small tree, every node's
-    (the linear pass); in a large one, the blocks' and the pending nodes'."""
+    (the linear pass); in a large one, the blocks' and the pending nodes'. Returns
+    whether the linear pass ran in single precision (into ``scratch.lb32``, ``lb232``;
+    :func:`bounds_span32`) rather than into ``scratch.lb``, ``lb2``."""
     r = fp[FP_R]
     sqrt_r = math.sqrt(r)
     a_coef = 3.0 / (32.0 * sqrt_r)
     if not n > fp[FP_INDEX_FROM]:
+        if n >= SINGLE_MIN_NODES:
+            margin = single_margin(tree, n, x, r)
+            if margin <= SINGLE_MAX_MARGIN * min(tree.guess[0], tree.guess[1]):
+                bounds_span32(tree.xt32, 0, n, x, tree.xs[0], sqrt_r, a_coef, margin, scratch.lb32, scratch.lb232)
+                return True
         lower_bounds(tree.xt, n, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
-        return
+        return False
     _refresh_index(tree, index, n, r)
     block_bounds(index, x, r)
     bounds_span(tree.xt, index.meta[0], n, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
+    return False
 
 
 @njit(refcounts=False)
-def _neighbors(tree, scratch, index, first, n, x, backward, fp, k, g, lb):
-    """The ``k`` nearest (see :func:`nearest`): through the index in a large tree, by the
-    bounds ``lb`` of the linear pass in a small one."""
+def _neighbors(tree, scratch, index, first, n, x, backward, fp, k, g, single):
+    """The ``k`` nearest (see :func:`nearest`) on the bounds :func:`_prepare_bounds` left
+    for this direction: through the index in a large tree, by the linear pass's bounds
+    (in single precision where ``single``) in a small one."""
     r = fp[FP_R]
+    lb = scratch.lb if backward else scratch.lb2
     if n > fp[FP_INDEX_FROM]:
         return nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g, lb)
+    if single:
+        return nearest(tree, scratch, first, n, x, backward, r, k, scratch.lb32 if backward else scratch.lb232, g)
     return nearest(tree, scratch, first, n, x, backward, r, k, lb, g)
 
 
@@ -1267,8 +1438,8 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
     cbuf = scratch.cbuf
     r = fp[FP_R]
     n = counters[N_NODES]
-    _prepare_bounds(tree, scratch, index, n, x, fp)
-    count = _neighbors(tree, scratch, index, 0, n, x, True, fp, k, 0, scratch.lb)
+    single = _prepare_bounds(tree, scratch, index, n, x, fp)
+    count = _neighbors(tree, scratch, index, 0, n, x, True, fp, k, 0, single)
     j = choose_parent(tree, scratch, x, count, math.inf, fp, world)
     if j < 0:
         counters[REJECTED] += 1
@@ -1285,7 +1456,7 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
     xn = xs[new]
 
     # Rewire (lines 9-14): neighbours q for which going through `new` is cheaper.
-    count = _neighbors(tree, scratch, index, 1, n, xn, False, fp, k, 1, scratch.lb2)
+    count = _neighbors(tree, scratch, index, 1, n, xn, False, fp, k, 1, single)
     for j in range(count):
         q = idx[j]
         if not nf[C, new] + keys[j] < nf[C, q]:
