@@ -86,7 +86,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .._cubic import hermite_into
-from .._jit import njit
+from .._jit import JIT_ENABLED, njit
 from ..dynamics.double_integrator import cost_at_pair, solve_pair, solve_scalars
 from ..dynamics.limits import fit_duration
 from ..world.collision import CONTACT_ROWS, edge_first_contact_into
@@ -1129,7 +1129,8 @@ def _prepare_bounds(tree, scratch, index, n, x, fp):
     sqrt_r = math.sqrt(r)
     a_coef = 3.0 / (32.0 * sqrt_r)
     if not n > fp[FP_INDEX_FROM]:
-        if n >= SINGLE_MIN_NODES:
+        # As plain Python, float32 arithmetic is no faster, only slower to box.
+        if JIT_ENABLED and n >= SINGLE_MIN_NODES:
             margin = single_margin(tree, n, x, r)
             if margin <= SINGLE_MAX_MARGIN * min(tree.guess[0], tree.guess[1]):
                 bounds_span32(tree.xt32, 0, n, x, tree.xs[0], sqrt_r, a_coef, margin, scratch.lb32, scratch.lb232)
