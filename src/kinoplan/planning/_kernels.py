@@ -208,7 +208,8 @@ SINGLE_MIN_NODES = 256
 SINGLE_MAX_MARGIN = 0.02
 #: Below this distance [m] between positions the single-precision pass does not trust
 #: the direction of ``Δp`` (its rounding error would swing the along and across
-#: components) and bounds by the velocity term alone, ``2 sqrt(r) |Δv| <= c*``.
+#: components) and bounds by 0: the node is solved exactly (about one in 10 000 nodes
+#: is that close to a query).
 SINGLE_MIN_DISTANCE = 0.1
 #: Unit roundoff of float32.
 _U32 = 2.0**-24
@@ -446,64 +447,64 @@ def lower_bounds(xt, n, x, sqrt_r, a_coef, lb_to, lb_from):
 
 
 @njit(refcounts=False)
-def bounds_span(xt, lo, hi, x, sqrt_r, a_coef, lb_to, lb_from):
-    """:func:`lower_bounds` for slots ``lo .. hi - 1``.
-
-    ``xt`` is the structure-of-arrays copy (4, cap) of the node states, so the loop is
-    branch-free and vectorises; both directions share all terms but the along-track
-    speed ``b`` (``v̄`` is symmetric, ``Δp`` flips sign).
-    """
-    X = xt[0]
-    Y = xt[1]
-    VX = xt[2]
-    VY = xt[3]
-    x1 = x[0]
-    y1 = x[1]
-    vx1 = x[2]
-    vy1 = x[3]
-    tsr = 2.0 * sqrt_r
-    # 4 a / w^(3/2) and sqrt(1 - w) for w = 1/4, 1/2, 3/4 (w = 1 has no velocity term).
+def bound_constants(sqrt_r, a_coef):
+    """The constants of the bound pass's terms, in double precision: ``2 sqrt(r)``;
+    ``a_w = 4a / w^(3/2)`` and ``sqrt(1 - w)`` for ``w = 1/4, 1/2, 3/4, 1``; ``c_w = 2 /
+    sqrt(a_w)`` (with ``b = 0`` the time terms ``2D / sqrt(a_w D)`` are ``c_w sqrt(D)``: no
+    division); ``2 / a_w``; the weights ``1/w`` of ``b``; and 0.5, 12, 1 and 0 (so that a
+    pass in single precision gets every number in its precision)."""
     a1 = 4.0 * a_coef / (0.25 * 0.5)
     a2 = 4.0 * a_coef / (0.5 * math.sqrt(0.5))
     a3 = 4.0 * a_coef / (0.75 * math.sqrt(0.75))
     a4 = 4.0 * a_coef
-    s1 = math.sqrt(0.75)
-    s2 = math.sqrt(0.5)
-    s3 = 0.5
-    # With b = 0 the time terms 2D / sqrt(4 a D / w^(3/2)) are c_w sqrt(D): no division.
-    c1 = 2.0 / math.sqrt(a1)
-    c2 = 2.0 / math.sqrt(a2)
-    c3 = 2.0 / math.sqrt(a3)
-    c4 = 2.0 / math.sqrt(a4)
-    i1 = 2.0 / a1
-    i2 = 2.0 / a2
-    i3 = 2.0 / a3
-    i4 = 2.0 / a4
+    return (
+        2.0 * sqrt_r,
+        a1, a2, a3, a4,
+        math.sqrt(0.75), math.sqrt(0.5), 0.5,
+        2.0 / math.sqrt(a1), 2.0 / math.sqrt(a2), 2.0 / math.sqrt(a3), 2.0 / math.sqrt(a4),
+        2.0 / a1, 2.0 / a2, 2.0 / a3, 2.0 / a4,
+        4.0, 2.0, 4.0 / 3.0,
+        0.5, 12.0, 1.0, 0.0,
+    )  # fmt: skip
+
+
+# Inlined into both passes, so that each compiles to one vectorised loop in its own
+# precision (the precision of ``k``, the inputs and the outputs).
+@njit(inline="always", refcounts=False)
+def _bounds_loop(X, Y, VX, VY, lo, hi, x1, y1, vx1, vy1, k, tiny, dmin2, keep, sub, lb_to, lb_from):
+    """The loop of :func:`bounds_span` and :func:`bounds_span32`: for slots ``lo .. hi -
+    1``, the bounds to and from the query ``(x1, y1, vx1, vy1)``, times ``keep`` less
+    ``sub`` (at least 0); closer than ``sqrt(dmin2)`` 0. ``tiny`` turns ``0 / 0`` at
+    ``D = 0`` into 0 (a valid, smaller bound)."""
+    tsr, a1, a2, a3, a4, s1, s2, s3, c1, c2, c3, c4, i1, i2, i3, i4, k1, k2, k3, half, twelve, one, zero = k
     for i in range(lo, hi):
         dpx = x1 - X[i]
         dpy = y1 - Y[i]
         dvx = vx1 - VX[i]
         dvy = vy1 - VY[i]
-        d = math.sqrt(dpx * dpx + dpy * dpy)
-        inv = 1.0 / (d + TINY)
-        vbx = 0.5 * (VX[i] + vx1)
-        vby = 0.5 * (VY[i] + vy1)
+        d2 = dpx * dpx + dpy * dpy
+        d = math.sqrt(d2)
+        inv = one / (d + tiny)
+        vbx = half * (VX[i] + vx1)
+        vby = half * (VY[i] + vy1)
         bs = (vbx * dpx + vby * dpy) * inv
         perp = (vbx * dpy - vby * dpx) * inv
-        s = tsr * math.sqrt(dvx * dvx + dvy * dvy + 12.0 * perp * perp)
+        q = dvx * dvx + dvy * dvy
+        s = tsr * math.sqrt(q + twelve * perp * perp)
         # One direction has b = |bs|, the other b = 0 (b = max(±bs, 0)). The time terms
         # 2D / (bw + sqrt(bw² + a d)) are written without a division, as
         # (2 / a)(sqrt(bw² + a d) - bw) (the same number; where the difference cancels,
-        # its error is ~1e-16 absolute, far inside LB_SLACK at the costs compared).
+        # its error is ~1e-16 absolute in double precision, far inside LB_SLACK at the
+        # costs compared; in single precision single_margin covers it).
         b = abs(bs)
         best = s
-        bw = 4.0 * b
+        bw = k1 * b
         v = i1 * (math.sqrt(bw * bw + a1 * d) - bw) + s * s1
         best = v if v > best else best
-        bw = 2.0 * b
+        bw = k2 * b
         v = i2 * (math.sqrt(bw * bw + a2 * d) - bw) + s * s2
         best = v if v > best else best
-        bw = b * (4.0 / 3.0)
+        bw = k3 * b
         v = i3 * (math.sqrt(bw * bw + a3 * d) - bw) + s * s3
         best = v if v > best else best
         v = i4 * (math.sqrt(b * b + a4 * d) - b)
@@ -519,8 +520,25 @@ def bounds_span(xt, lo, hi, x, sqrt_r, a_coef, lb_to, lb_from):
         v = c4 * rd
         best0 = v if v > best0 else best0
         # node -> x has b = max(bs, 0), x -> node b = max(-bs, 0).
-        lb_to[i] = best if bs > 0.0 else best0
-        lb_from[i] = best0 if bs > 0.0 else best
+        far = d2 >= dmin2
+        t = (best if bs > zero else best0) * keep - sub
+        f = (best0 if bs > zero else best) * keep - sub
+        t = t if far else zero
+        f = f if far else zero
+        lb_to[i] = t if t > zero else zero
+        lb_from[i] = f if f > zero else zero
+
+
+@njit(refcounts=False)
+def bounds_span(xt, lo, hi, x, sqrt_r, a_coef, lb_to, lb_from):
+    """:func:`lower_bounds` for slots ``lo .. hi - 1``.
+
+    ``xt`` is the structure-of-arrays copy (4, cap) of the node states, so the loop is
+    branch-free and vectorises; both directions share all terms but the along-track
+    speed ``b`` (``v̄`` is symmetric, ``Δp`` flips sign).
+    """
+    k = bound_constants(sqrt_r, a_coef)
+    _bounds_loop(xt[0], xt[1], xt[2], xt[3], lo, hi, x[0], x[1], x[2], x[3], k, TINY, 0.0, 1.0, 0.0, lb_to, lb_from)
 
 
 @njit(refcounts=False)
@@ -574,78 +592,21 @@ def bounds_span32(xt32, lo, hi, x, origin, sqrt_r, a_coef, margin, lb_to, lb_fro
 
     ``xt32`` holds positions from ``origin`` (the root's), so that their magnitudes and
     the rounding stay small. Below :data:`SINGLE_MIN_DISTANCE` the direction of ``Δp`` is
-    not trusted and the bound is the velocity term ``2 sqrt(r) |Δv|`` alone.
+    not trusted and the bound is 0: such a node is always solved exactly.
     """
     f4 = np.float32
-    X = xt32[0]
-    Y = xt32[1]
-    VX = xt32[2]
-    VY = xt32[3]
-    x1 = f4(x[0] - origin[0])
-    y1 = f4(x[1] - origin[1])
-    vx1 = f4(x[2])
-    vy1 = f4(x[3])
-    tsr = f4(2.0 * sqrt_r)
-    a1d = 4.0 * a_coef / (0.25 * 0.5)
-    a2d = 4.0 * a_coef / (0.5 * math.sqrt(0.5))
-    a3d = 4.0 * a_coef / (0.75 * math.sqrt(0.75))
-    a4d = 4.0 * a_coef
-    a1, a2, a3, a4 = f4(a1d), f4(a2d), f4(a3d), f4(a4d)
-    s1, s2, s3 = f4(math.sqrt(0.75)), f4(math.sqrt(0.5)), f4(0.5)
-    c1, c2 = f4(2.0 / math.sqrt(a1d)), f4(2.0 / math.sqrt(a2d))
-    c3, c4 = f4(2.0 / math.sqrt(a3d)), f4(2.0 / math.sqrt(a4d))
-    i1, i2, i3, i4 = f4(2.0 / a1d), f4(2.0 / a2d), f4(2.0 / a3d), f4(2.0 / a4d)
-    k1, k2, k3 = f4(4.0), f4(2.0), f4(4.0 / 3.0)
-    half, twelve, one, zero = f4(0.5), f4(12.0), f4(1.0), f4(0.0)
-    dmin2 = f4(SINGLE_MIN_DISTANCE * SINGLE_MIN_DISTANCE)
-    keep = f4(1.0 - 64.0 * _U32)
-    sub = f4(margin)
-    for i in range(lo, hi):
-        dpx = x1 - X[i]
-        dpy = y1 - Y[i]
-        dvx = vx1 - VX[i]
-        dvy = vy1 - VY[i]
-        vbx = half * (VX[i] + vx1)
-        vby = half * (VY[i] + vy1)
-        d2 = dpx * dpx + dpy * dpy
-        d = math.sqrt(d2)
-        far = d2 >= dmin2
-        inv = one / (d if far else one)
-        bs = (vbx * dpx + vby * dpy) * inv
-        perp = (vbx * dpy - vby * dpx) * inv
-        q = dvx * dvx + dvy * dvy
-        s = tsr * math.sqrt(q + twelve * perp * perp)
-        # The terms of bounds_span, term by term.
-        b = abs(bs)
-        best = s
-        bw = k1 * b
-        v = i1 * (math.sqrt(bw * bw + a1 * d) - bw) + s * s1
-        best = v if v > best else best
-        bw = k2 * b
-        v = i2 * (math.sqrt(bw * bw + a2 * d) - bw) + s * s2
-        best = v if v > best else best
-        bw = k3 * b
-        v = i3 * (math.sqrt(bw * bw + a3 * d) - bw) + s * s3
-        best = v if v > best else best
-        v = i4 * (math.sqrt(b * b + a4 * d) - b)
-        best = v if v > best else best
-        rd = math.sqrt(d)
-        best0 = s
-        v = c1 * rd + s * s1
-        best0 = v if v > best0 else best0
-        v = c2 * rd + s * s2
-        best0 = v if v > best0 else best0
-        v = c3 * rd + s * s3
-        best0 = v if v > best0 else best0
-        v = c4 * rd
-        best0 = v if v > best0 else best0
-        near = tsr * math.sqrt(q)
-        t = best if bs > zero else best0
-        f = best0 if bs > zero else best
-        t = (t if far else near) * keep - sub
-        f = (f if far else near) * keep - sub
-        lb_to[i] = t if t > zero else zero
-        lb_from[i] = f if f > zero else zero
+    k = bound_constants(sqrt_r, a_coef)
+    k32 = (
+        f4(k[0]), f4(k[1]), f4(k[2]), f4(k[3]), f4(k[4]), f4(k[5]), f4(k[6]), f4(k[7]), f4(k[8]), f4(k[9]),
+        f4(k[10]), f4(k[11]), f4(k[12]), f4(k[13]), f4(k[14]), f4(k[15]), f4(k[16]), f4(k[17]), f4(k[18]),
+        f4(k[19]), f4(k[20]), f4(k[21]), f4(k[22]),
+    )  # fmt: skip
+    _bounds_loop(
+        xt32[0], xt32[1], xt32[2], xt32[3], lo, hi,
+        f4(x[0] - origin[0]), f4(x[1] - origin[1]), f4(x[2]), f4(x[3]),
+        k32, f4(1e-30), f4(SINGLE_MIN_DISTANCE * SINGLE_MIN_DISTANCE), f4(1.0 - 64.0 * _U32), f4(margin),
+        lb_to, lb_from,
+    )  # fmt: skip
 
 
 @njit(refcounts=False)
