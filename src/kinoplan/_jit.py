@@ -9,7 +9,7 @@ planner thread); as ordinary Python the very same code gives identical results, 
 ``KINOPLAN_JIT`` chooses:
 
 * ``auto`` (default): compile when the on-disk cache is warm. On a cold cache (the first
-  run after installing or changing kinoplan) compiling everything takes ~10 s, too long
+  run after installing or changing kinoplan) compiling everything takes ~30 s, too long
   for the first plan on match day; so this process runs the kernels as Python and starts
   one background process (``python -m kinoplan.warmup``) that compiles and caches them.
   Every later process then loads compiled code in well under a second.

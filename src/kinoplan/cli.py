@@ -163,7 +163,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", type=Path, default=Path("out/reproduce"))
     r.add_argument("--quick", action="store_true", help="smaller sweeps (minutes -> seconds)")
 
-    sub.add_parser("warmup", help="compile and cache the planner's kernels now (~10 s, once per install)")
+    sub.add_parser("warmup", help="compile and cache the planner's kernels now (~30 s, once per install)")
 
     b = sub.add_parser("bench", help="benchmark suites, with progress bars")
     b.add_argument(

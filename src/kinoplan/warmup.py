@@ -2,7 +2,7 @@
 
 Started automatically in the background the first time a process finds the cache cold
 (see :mod:`kinoplan._jit`); run it by hand after installing to have compiled speed from
-the very first plan. Takes ~10 s once; afterwards every process loads the compiled code
+the very first plan. Takes ~30 s once; afterwards every process loads the compiled code
 from disk in well under a second.
 """
 
