@@ -200,15 +200,15 @@ def _queries_us(sizes, n_queries: int, repeats: int) -> list:
             row[f"{name}_us"] = 1e6 * best / n_queries
             row[f"{name}_check"] = check  # the same neighbours: the same sum of k-th costs
         sqrt_r = math.sqrt(fp[K.FP_R])
+        a_coef = 3.0 / (32.0 * sqrt_r)
         best = math.inf
         for _ in range(repeats):
             t = time.thread_time()
             for x in xs[:50]:
-                K.lower_bounds(tree.xt, nodes, x, sqrt_r, 3.0 / (32.0 * sqrt_r), scratch.lb, scratch.lb2)
+                K.lower_bounds(tree.xt, nodes, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
             best = min(best, time.thread_time() - t)
         row["bound_pass_ns_per_node"] = 1e9 * best / (50 * nodes)
         best = math.inf
-        a_coef = 3.0 / (32.0 * sqrt_r)
         margins = [K.single_margin(tree, nodes, x, fp[K.FP_R]) for x in xs[:50]]  # O(1) each, once copied
         origin = tree.xs[0].copy()
         for _ in range(repeats):

@@ -403,11 +403,13 @@ def edges_first_contact(
     piece_owner,
     field,
 ):
-    """:func:`edge_first_contact` for ``M`` edges: ``coeffs`` (M, 2, 4), times (M,) -> (M,)."""
+    """:func:`edge_first_contact` for ``M`` edges: ``coeffs`` (M, 2, 4), times (M,) -> (M,);
+    one work array serves them all."""
     m = coeffs.shape[0]
     out = np.empty(m)
+    buf = np.empty((CONTACT_ROWS, 10))
     for k in range(m):
-        out[k] = edge_first_contact(
+        out[k] = edge_first_contact_into(
             coeffs[k],
             t_start[k],
             durations[k],
@@ -419,6 +421,7 @@ def edges_first_contact(
             piece_growth,
             piece_owner,
             field,
+            buf,
         )
     return out
 
