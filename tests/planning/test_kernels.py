@@ -87,6 +87,55 @@ def test_nearest_is_exact_knn(backward):
     assert counters[K.SOLVES] < 0.5 * 60 * 200  # the bound skipped most exact solves
 
 
+def test_first_cut_is_a_margin_over_a_low_order_statistic_of_the_subsample():
+    rng = np.random.default_rng(5)
+    scratch = K.new_scratch(10)
+    lb = rng.uniform(0.0, 10.0, 2000)
+    for k, first in ((37, 0), (28, 1), (3, 0)):
+        step = max(1, k // K.CUT_STEP_DIV)
+        want = K.CUT_MARGIN * np.sort(lb[first::step])[K.CUT_RANK - 1]
+        assert K._first_cut(scratch, lb, first, len(lb), k, 1.0) == pytest.approx(want, rel=1e-15)
+    # Too few nodes, or a subsample whose low bounds are 0 (states on top of the query):
+    # the previous k-th cost decides.
+    assert K._first_cut(scratch, lb, 0, K.CUT_RANK - 1, 4, 2.0) == K.GUESS_MARGIN * 2.0
+    assert K._first_cut(scratch, np.zeros(500), 0, 500, 37, 2.0) == K.GUESS_MARGIN * 2.0
+
+
+@pytest.mark.parametrize("n", [300, 2000])
+def test_both_queries_of_an_iteration_share_one_scan_and_stay_exact(n):
+    """_prepare_bounds scans once for both queries (_collect_pair), in single precision
+    from SINGLE_MIN_NODES when compiled; the two queries on its lists find the exact
+    neighbours (parents from every slot, children from slot 1 on), also with many equal
+    states, which give bounds of 0."""
+    rng = np.random.default_rng(n)
+    r = 0.5
+    xs = _states(rng, n)
+    tree = K.new_tree(n + 1)
+    tree.xs[:n] = xs
+    tree.xt[:, :n] = xs.T
+    scratch = K.new_scratch(n + 1)
+    index = K.new_index(n + 1)
+    fp = np.array([r, math.inf, math.inf, 4.0, math.inf])
+    tree.guess[:] = 3.0
+    k = K._k_of(fp, n)
+    for trial in range(30):
+        x = _states(rng, 1)[0] if trial % 5 else xs[int(rng.integers(0, n))].copy()
+        single = K._prepare_bounds(tree, scratch, index, n, x, fp)
+        assert np.all(scratch.ncand >= 0)  # collected ahead for both
+        for g, (first, backward) in enumerate(((0, True), (1, False))):
+            count = K._neighbors(tree, scratch, index, first, n, x, backward, fp, k, g, single)
+            assert scratch.ncand[g] == -1  # taken
+            if backward:
+                tau, cost = solve_tau(xs[first:n], x[None], r)
+            else:
+                tau, cost = solve_tau(x[None], xs[first:n], r)
+            cost = np.where(tau >= K.MIN_EDGE_DURATION, cost, np.inf)
+            want = np.sort(cost)[:k]
+            assert count == min(k, int(np.isfinite(cost).sum()))
+            np.testing.assert_allclose(scratch.keys[:count], want[:count], rtol=1e-12)
+            np.testing.assert_allclose(cost[scratch.idx[:count] - first], scratch.keys[:count], rtol=1e-12)
+
+
 def test_subtree_walk_and_reparenting():
     # Tree: 0 -> 1 -> (2, 3), 3 -> 4; 0 -> 5.
     cap = 8

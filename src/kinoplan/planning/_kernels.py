@@ -187,8 +187,18 @@ MIN_EDGE_DURATION = 1e-9
 GUESS_MARGIN = 1.25
 N_BUCKETS = 32
 #: Rounds of the linear search, the cut doubling each time, before the rest are tried
-#: unordered (after 6 rounds the cut is 40 times the guess).
+#: unordered (after 6 rounds the cut is 40 times the first).
 GUESS_ROUNDS = 6
+#: The first cut of a query comes from its own bounds: CUT_MARGIN [-] times the
+#: CUT_RANK-th smallest bound among every ``max(1, k // CUT_STEP_DIV)``-th node, an
+#: estimate of the ``2k``-th smallest bound, which is close to the ``k``-th cost (on
+#: the benchmark trees their ratio is 0.82-1.43, median 0.93). At 1.25 the first cut
+#: falls short in 2-4 % of queries and lets ~2 % of a 10 000-node tree's nodes through,
+#: against 9 % (and 20 % short) for GUESS_MARGIN times the previous query's k-th cost,
+#: which stays as the fallback when the estimate is 0.
+CUT_MARGIN = 1.25
+CUT_RANK = 8
+CUT_STEP_DIV = 4
 
 #: Added to denominators of the branch-free bound pass: at ``D = 0`` it turns ``0 / 0``
 #: into 0 (a valid, smaller bound) in compiled and plain Python alike.
@@ -245,8 +255,12 @@ class Scratch(NamedTuple):
     lb: np.ndarray  # float64 (cap,) bounds on c*(node, x)
     lb2: np.ndarray  # float64 (cap,) bounds on c*(x, node)
     order: np.ndarray  # int64 (cap,) bucket order
-    cand: np.ndarray  # int64 (cap,) candidates below the cut (nearest)
-    bucket: np.ndarray  # int64 (N_BUCKETS + 2,) bucket starts
+    cand: np.ndarray  # int64 (2, cap) candidates below the cut, per query kind g (nearest)
+    cbk: np.ndarray  # int64 (2, cap) their buckets
+    bucket: np.ndarray  # int64 (2, N_BUCKETS + 2) bucket counts, then starts
+    ncand: np.ndarray  # int64 (2,) candidates collected ahead by _collect_pair (-1: none)
+    ccut: np.ndarray  # float64 (2,) the cuts they were collected at
+    sub: np.ndarray  # float64 (CUT_RANK,) smallest bounds of the subsample (_first_cut)
     porder: np.ndarray  # int64 (MAX_NEIGHBORS,) candidate parents by total cost (choose_parent)
     ptotal: np.ndarray  # float64 (MAX_NEIGHBORS,) their totals
     pfitted: np.ndarray  # bool (MAX_NEIGHBORS,) whether an edge was fitted to the limits
@@ -285,8 +299,12 @@ def new_scratch(cap: int) -> Scratch:
         lb=np.empty(cap),
         lb2=np.empty(cap),
         order=np.empty(cap, dtype=np.int64),
-        cand=np.empty(cap, dtype=np.int64),
-        bucket=np.empty(N_BUCKETS + 2, dtype=np.int64),
+        cand=np.empty((2, cap), dtype=np.int64),
+        cbk=np.empty((2, cap), dtype=np.int64),
+        bucket=np.empty((2, N_BUCKETS + 2), dtype=np.int64),
+        ncand=np.full(2, -1, dtype=np.int64),
+        ccut=np.zeros(2),
+        sub=np.empty(CUT_RANK),
         porder=np.empty(MAX_NEIGHBORS, dtype=np.int64),
         ptotal=np.empty(MAX_NEIGHBORS),
         pfitted=np.zeros(MAX_NEIGHBORS, dtype=np.bool_),
@@ -615,14 +633,16 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
     (``backward``: candidate parents of ``x``) or ``c*(x, q)`` (candidate children):
     exact k-nearest in the cost metric, given the lower bounds ``lb`` of those costs.
 
-    One pass collects the nodes whose bound is below ``cut = GUESS_MARGIN guess[g]``
-    (``guess[g]``: the previous query's ``k``-th cost), typically 1-3 % of them; they are
-    counting-sorted into :data:`N_BUCKETS` buckets of the bound over ``[0, cut)`` and
-    visited bucket by bucket, so nearly in rising order of the bound. The exact solve
-    runs only where the bound is below the current ``k``-th best, and the walk stops at
-    the first bucket that starts above it. If the ``k``-th best then exceeds ``cut`` (the
-    guess was low), the nodes left out are tried too. Fills ``scratch.keys`` (edge costs,
-    ascending), ``idx``, ``taus`` and returns the count.
+    One scan collects the nodes whose bound is below a first cut estimated from the
+    bounds themselves (:func:`_first_cut`), typically 2 % of them, and counts them into
+    :data:`N_BUCKETS` buckets of the bound over ``[0, cut)``; they are then
+    counting-sorted and visited bucket by bucket, so nearly in rising order of the
+    bound. The exact solve runs only where the bound is below the current ``k``-th best,
+    and the walk stops at the first bucket that starts above it. If the ``k``-th best
+    then exceeds ``cut`` (the cut was low), the band up to twice the cut is tried, and
+    so on. The planner's two queries on one state share the first scan
+    (:func:`_collect_pair`). Fills ``scratch.keys`` (edge costs, ascending), ``idx``,
+    ``taus`` and returns the count.
     """
     xs = tree.xs
     counters = tree.counters
@@ -632,7 +652,13 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
     taus = scratch.taus
     count = 0
     m = n - first
-    cut = guess[g] * GUESS_MARGIN
+    ahead = scratch.ncand[g]
+    scratch.ncand[g] = -1  # collected for this query only
+    if ahead >= 0 and first == g:
+        cut = scratch.ccut[g]
+    else:
+        ahead = -1
+        cut = _first_cut(scratch, lb, first, n, k, guess[g]) if m > k + 1 else 0.0
     if not cut > 0.0 or m <= k + 1:
         # Small tree or no guess yet: every node is a candidate anyway.
         for i in range(first, n):
@@ -642,8 +668,12 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
             count = _keep(keys, sidx, taus, counters, count, k, c, i, tau)
     else:
         lo = 0.0
-        for _ in range(GUESS_ROUNDS):
-            count = _nearest_band(tree, scratch, first, n, x, backward, r, k, lb, lo, cut, count)
+        for rnd in range(GUESS_ROUNDS):
+            if rnd == 0 and ahead >= 0:
+                c = ahead
+            else:
+                c = _scan_band(lb, first, n, lo, cut, scratch.cand[g], scratch.cbk[g], scratch.bucket[g])
+            count = _solve_band(tree, scratch, g, c, x, backward, r, k, lb, lo, cut, count)
             if count == k and keys[k - 1] <= cut * LB_SLACK:
                 break  # every node left has a bound, and so a cost, above the k-th best
             lo = cut
@@ -659,37 +689,130 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
     return count
 
 
+@njit(inline="always", refcounts=False)
+def _bucket_of(v, lo, inv):
+    """The bucket of bound ``v`` in a band from ``lo`` with ``inv = N_BUCKETS / width``."""
+    return min(int((v - lo) * inv), N_BUCKETS - 1)
+
+
 @njit(refcounts=False)
-def _nearest_band(tree, scratch, first, n, x, backward, r, k, lb, lo, hi, count):
-    """One round of :func:`nearest`: the nodes with ``lo <= lb < hi``, counting-sorted
-    into :data:`N_BUCKETS` buckets of the bound and solved bucket by bucket."""
+def _first_cut(scratch, lb, first, n, k, guess):
+    """The first cut of a query over slots ``first .. n - 1`` with bounds ``lb``:
+    :data:`CUT_MARGIN` times the :data:`CUT_RANK`-th smallest bound among every
+    ``max(1, k // CUT_STEP_DIV)``-th node, or, where that is 0 or there are too few
+    nodes, ``GUESS_MARGIN guess`` (the previous query's ``k``-th cost; 0 if none). Any
+    positive cut gives the same neighbours; a good one saves scanning and sorting."""
+    step = max(1, k // CUT_STEP_DIV)
+    sub = scratch.sub
+    count = 0
+    for i in range(first, n, step):
+        v = lb[i]
+        if count == CUT_RANK and not v < sub[CUT_RANK - 1]:
+            continue
+        j = count if count < CUT_RANK else CUT_RANK - 1
+        while j > 0 and sub[j - 1] > v:
+            sub[j] = sub[j - 1]
+            j -= 1
+        sub[j] = v
+        if count < CUT_RANK:
+            count += 1
+    if count == CUT_RANK and sub[CUT_RANK - 1] > 0.0:
+        return CUT_MARGIN * sub[CUT_RANK - 1]
+    return GUESS_MARGIN * guess
+
+
+@njit(refcounts=False)
+def _scan_band(lb, first, n, lo, hi, cand, cbk, bucket):
+    """The nodes in slots ``first .. n - 1`` with ``lo <= lb < hi`` into ``cand``, their
+    buckets into ``cbk`` and the bucket counts into ``bucket[1:]``; returns how many."""
+    inv = 1.0 / ((hi - lo) / N_BUCKETS)
+    for b in range(N_BUCKETS + 1):
+        bucket[b] = 0
+    c = 0
+    for i in range(first, n):
+        v = lb[i]
+        if v < hi and not v < lo:
+            b = _bucket_of(v, lo, inv)
+            cand[c] = i
+            cbk[c] = b
+            bucket[b + 1] += 1
+            c += 1
+    return c
+
+
+@njit(refcounts=False)
+def _collect_pair(tree, scratch, lb_to, lb_from, n, k):
+    """:func:`_scan_band` of both queries of an iteration in one scan, ahead of them: the
+    parents' band ``[0, cut0)`` of ``lb_to`` over slots ``0 .. n - 1`` (query kind 0)
+    and the children's band ``[0, cut1)`` of ``lb_from`` over slots ``1 .. n - 1`` (kind
+    1), at their first cuts (:func:`_first_cut`). :func:`nearest` takes the lists when
+    it is asked that query next."""
+    cut0 = _first_cut(scratch, lb_to, 0, n, k, tree.guess[0])
+    cut1 = _first_cut(scratch, lb_from, 1, n, k, tree.guess[1])
+    if not (cut0 > 0.0 and cut1 > 0.0):
+        return
+    cand0 = scratch.cand[0]
+    cand1 = scratch.cand[1]
+    cbk0 = scratch.cbk[0]
+    cbk1 = scratch.cbk[1]
+    h0 = scratch.bucket[0]
+    h1 = scratch.bucket[1]
+    inv0 = 1.0 / (cut0 / N_BUCKETS)
+    inv1 = 1.0 / (cut1 / N_BUCKETS)
+    for b in range(N_BUCKETS + 1):
+        h0[b] = 0
+        h1[b] = 0
+    c0 = 0
+    c1 = 0
+    if n > 0 and lb_to[0] < cut0:  # the root: a parent, never a child
+        b = _bucket_of(lb_to[0], 0.0, inv0)
+        cand0[0] = 0
+        cbk0[0] = b
+        h0[b + 1] += 1
+        c0 = 1
+    for i in range(1, n):
+        v0 = lb_to[i]
+        v1 = lb_from[i]
+        if v0 < cut0 or v1 < cut1:
+            if v0 < cut0:
+                b = _bucket_of(v0, 0.0, inv0)
+                cand0[c0] = i
+                cbk0[c0] = b
+                h0[b + 1] += 1
+                c0 += 1
+            if v1 < cut1:
+                b = _bucket_of(v1, 0.0, inv1)
+                cand1[c1] = i
+                cbk1[c1] = b
+                h1[b + 1] += 1
+                c1 += 1
+    scratch.ncand[0] = c0
+    scratch.ncand[1] = c1
+    scratch.ccut[0] = cut0
+    scratch.ccut[1] = cut1
+
+
+@njit(refcounts=False)
+def _solve_band(tree, scratch, g, c, x, backward, r, k, lb, lo, hi, count):
+    """One round of :func:`nearest`: the ``c`` candidates of the band ``[lo, hi)`` that a
+    scan left in ``scratch.cand[g]`` (buckets in ``cbk[g]``, counts in ``bucket[g]``),
+    counting-sorted by bucket and solved bucket by bucket."""
     xs = tree.xs
     counters = tree.counters
     keys = scratch.keys
     sidx = scratch.idx
     taus = scratch.taus
     order = scratch.order
-    cand = scratch.cand
-    bucket = scratch.bucket
-    c = 0
-    for i in range(first, n):
-        v = lb[i]
-        if v < hi and not v < lo:
-            cand[c] = i
-            c += 1
+    cand = scratch.cand[g]
+    cbk = scratch.cbk[g]
+    bucket = scratch.bucket[g]
     width = (hi - lo) / N_BUCKETS
-    inv = 1.0 / width
-    for b in range(N_BUCKETS + 1):
-        bucket[b] = 0
-    for j in range(c):
-        bucket[min(int((lb[cand[j]] - lo) * inv), N_BUCKETS - 1) + 1] += 1
     for b in range(N_BUCKETS):
         bucket[b + 1] += bucket[b]
     # bucket[b] is now the start of bucket b; scatter, advancing bucket[b] to its end.
     for j in range(c):
-        i = cand[j]
-        b = min(int((lb[i] - lo) * inv), N_BUCKETS - 1)
-        order[bucket[b]] = i
+        b = cbk[j]
+        order[bucket[b]] = cand[j]
         bucket[b] += 1
     start = 0
     for b in range(N_BUCKETS):
@@ -699,8 +822,8 @@ def _nearest_band(tree, scratch, first, n, x, backward, r, k, lb, lo, hi, count)
             i = order[j]
             if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
                 continue
-            tau, c = _solve_row(xs, i, x, backward, r)
-            count = _keep(keys, sidx, taus, counters, count, k, c, i, tau)
+            tau, cc = _solve_row(xs, i, x, backward, r)
+            count = _keep(keys, sidx, taus, counters, count, k, cc, i, tau)
         start = bucket[b]
     return count
 
@@ -1089,14 +1212,21 @@ def _prepare_bounds(tree, scratch, index, n, x, fp):
     r = fp[FP_R]
     sqrt_r = math.sqrt(r)
     a_coef = 3.0 / (32.0 * sqrt_r)
+    scratch.ncand[0] = -1
+    scratch.ncand[1] = -1
     if not n > fp[FP_INDEX_FROM]:
+        ahead = n - 1 > _k_of(fp, n) + 1  # both queries will scan
         # As plain Python, float32 arithmetic is no faster, only slower to box.
         if JIT_ENABLED and n >= SINGLE_MIN_NODES:
             margin = single_margin(tree, n, x, r)
             if margin <= SINGLE_MAX_MARGIN * min(tree.guess[0], tree.guess[1]):
                 bounds_span32(tree.xt32, 0, n, x, tree.xs[0], sqrt_r, a_coef, margin, scratch.lb32, scratch.lb232)
+                if ahead:
+                    _collect_pair(tree, scratch, scratch.lb32, scratch.lb232, n, _k_of(fp, n))
                 return True
         lower_bounds(tree.xt, n, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
+        if ahead:
+            _collect_pair(tree, scratch, scratch.lb, scratch.lb2, n, _k_of(fp, n))
         return False
     _refresh_index(tree, index, n, r)
     block_bounds(index, x, r)
@@ -1449,6 +1579,14 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
 
 
 @njit(refcounts=False)
+def _k_of(fp, n):
+    """The neighbours per query in a tree of ``n`` nodes: ``ceil(k_factor ln(n + 1))``,
+    capped at :data:`MAX_NEIGHBORS`."""
+    k = math.ceil(fp[FP_K_FACTOR] * math.log(n + 1.0))
+    return max(1, min(k, MAX_NEIGHBORS))
+
+
+@njit(refcounts=False)
 def grow(tree, scratch, index, world, fp, tree_size, samples, is_goal, seeds, max_iters):
     """Run up to ``max_iters`` iterations of Algorithm 1's loop (lines 3-16).
 
@@ -1460,7 +1598,6 @@ def grow(tree, scratch, index, world, fp, tree_size, samples, is_goal, seeds, ma
     """
     counters = tree.counters
     goal_slot = tree.xs.shape[0] - 1
-    k_factor = fp[FP_K_FACTOR]
     done = 0
     while done < max_iters:
         n = counters[N_NODES]
@@ -1468,8 +1605,7 @@ def grow(tree, scratch, index, world, fp, tree_size, samples, is_goal, seeds, ma
             return TREE_FULL
         if n >= goal_slot:
             return NEED_SPACE
-        k = math.ceil(k_factor * math.log(n + 1.0))
-        k = max(1, min(k, MAX_NEIGHBORS))
+        k = _k_of(fp, n)
         # One call site per step keeps the compiled code (and the compile time) small.
         goal_sample = False
         if counters[SEED_POS] < seeds.shape[0]:
