@@ -765,34 +765,32 @@ def _collect_pair(tree, scratch, lb_to, lb_from, n, k):
     for b in range(N_BUCKETS + 1):
         h0[b] = 0
         h1[b] = 0
-    c0 = 0
+    c0 = 1 if n > 0 and lb_to[0] < cut0 else 0  # the root: a parent, never a child
     c1 = 0
-    if n > 0 and lb_to[0] < cut0:  # the root: a parent, never a child
-        b = _bucket_of(lb_to[0], 0.0, inv0)
-        cand0[0] = 0
-        cbk0[0] = b
-        h0[b + 1] += 1
-        c0 = 1
+    cand0[0] = 0
+    # Branch-free: every node is written, and the count moves on where it is under the
+    # cut (a branch per node would be mispredicted at each of the ~2 % that are).
     for i in range(1, n):
-        v0 = lb_to[i]
-        v1 = lb_from[i]
-        if v0 < cut0 or v1 < cut1:
-            if v0 < cut0:
-                b = _bucket_of(v0, 0.0, inv0)
-                cand0[c0] = i
-                cbk0[c0] = b
-                h0[b + 1] += 1
-                c0 += 1
-            if v1 < cut1:
-                b = _bucket_of(v1, 0.0, inv1)
-                cand1[c1] = i
-                cbk1[c1] = b
-                h1[b + 1] += 1
-                c1 += 1
+        cand0[c0] = i
+        c0 += lb_to[i] < cut0
+        cand1[c1] = i
+        c1 += lb_from[i] < cut1
+    _count_buckets(lb_to, cand0, cbk0, h0, c0, inv0)
+    _count_buckets(lb_from, cand1, cbk1, h1, c1, inv1)
     scratch.ncand[0] = c0
     scratch.ncand[1] = c1
     scratch.ccut[0] = cut0
     scratch.ccut[1] = cut1
+
+
+@njit(inline="always", refcounts=False)
+def _count_buckets(lb, cand, cbk, bucket, c, inv):
+    """The buckets (band from 0) of the ``c`` candidates ``cand`` into ``cbk``, their
+    counts into ``bucket[1:]``."""
+    for j in range(c):
+        b = _bucket_of(lb[cand[j]], 0.0, inv)
+        cbk[j] = b
+        bucket[b + 1] += 1
 
 
 @njit(refcounts=False)
