@@ -410,7 +410,7 @@ def grown_tree(tree: Tree, cap: int) -> Tree:
 @njit(refcounts=False)
 def cost_lower_bound(x0, x1, sqrt_r, a_coef):
     """Cheap lower bound on ``c*(x0, x1)`` (see the module docstring): the best of the
-    time-weight splits ``w`` in {0, 1/4, 1/2, 3/4, 1}, or {0, 1/4, 3/4} where the
+    time-weight splits ``w`` in {0, 1/4, 1/2, 3/4, 1}, or {0, 3/4} where the
     along-track speed ``b`` is positive (the rule of the vectorised pass,
     :func:`bounds_span`, which gives the same number)."""
     dpx = x1[0] - x0[0]
@@ -432,8 +432,8 @@ def cost_lower_bound(x0, x1, sqrt_r, a_coef):
     s = 2.0 * sqrt_r * math.sqrt(q)
     best = s
     for m in range(4):
-        if b > 0.0 and m % 2 == 1:
-            continue  # w = 1/2 and 1 only where b = 0
+        if b > 0.0 and m != 2:
+            continue  # w = 1/4, 1/2 and 1 only where b = 0
         w = 0.25 * (m + 1)
         bw = b / w
         aw = a_coef / (w * math.sqrt(w))
@@ -471,23 +471,21 @@ def lower_bounds(xt, n, x, sqrt_r, a_coef, lb_to, lb_from):
 @njit(refcounts=False)
 def bound_constants(sqrt_r, a_coef):
     """The constants of the bound pass's terms, in double precision: ``2 sqrt(r)``;
-    ``a_w = 4a / w^(3/2)`` for ``w = 1/4, 3/4`` (the splits of the direction with ``b >
-    0``) and ``sqrt(1 - w)`` for ``w = 1/4, 1/2, 3/4``; ``c_w = 2 / sqrt(a_w)`` for ``w =
-    1/4, 1/2, 3/4, 1`` (with ``b = 0`` the time terms ``2D / sqrt(a_w D)`` are ``c_w
-    sqrt(D)``: no division); ``2 / a_w`` and the weights ``1/w`` of ``b`` for ``w = 1/4,
-    3/4``; and 0.5, 12, 1 and 0 (so that a pass in single precision gets every number in
-    its precision)."""
+    ``a_w = 4a / w^(3/2)`` for ``w = 3/4`` (the split of the direction with ``b > 0``);
+    ``sqrt(1 - w)`` for ``w = 1/4, 1/2, 3/4``; ``c_w = 2 / sqrt(a_w)`` for ``w = 1/4, 1/2,
+    3/4, 1`` (with ``b = 0`` the time terms ``2D / sqrt(a_w D)`` are ``c_w sqrt(D)``: no
+    division); ``2 / a_w`` and the weight ``1/w`` of ``b`` for ``w = 3/4``; and 0.5, 12, 1
+    and 0 (so that a pass in single precision gets every number in its precision)."""
     a1 = 4.0 * a_coef / (0.25 * 0.5)
     a2 = 4.0 * a_coef / (0.5 * math.sqrt(0.5))
     a3 = 4.0 * a_coef / (0.75 * math.sqrt(0.75))
     a4 = 4.0 * a_coef
     return (
         2.0 * sqrt_r,
-        a1, a3,
+        a3,
         math.sqrt(0.75), math.sqrt(0.5), 0.5,
         2.0 / math.sqrt(a1), 2.0 / math.sqrt(a2), 2.0 / math.sqrt(a3), 2.0 / math.sqrt(a4),
-        2.0 / a1, 2.0 / a3,
-        4.0, 4.0 / 3.0,
+        2.0 / a3, 4.0 / 3.0,
         0.5, 12.0, 1.0, 0.0,
     )  # fmt: skip
 
@@ -500,7 +498,7 @@ def _bounds_loop(X, Y, VX, VY, lo, hi, x1, y1, vx1, vy1, k, tiny, dmin2, keep, s
     1``, the bounds to and from the query ``(x1, y1, vx1, vy1)``, times ``keep`` less
     ``sub`` (at least 0); closer than ``sqrt(dmin2)`` 0. ``tiny`` turns ``0 / 0`` at
     ``D = 0`` into 0 (a valid, smaller bound)."""
-    tsr, a1, a3, s1, s2, s3, c1, c2, c3, c4, i1, i3, k1, k3, half, twelve, one, zero = k
+    tsr, a3, s1, s2, s3, c1, c2, c3, c4, i3, k3, half, twelve, one, zero = k
     for i in range(lo, hi):
         dpx = x1 - X[i]
         dpy = y1 - Y[i]
@@ -520,14 +518,13 @@ def _bounds_loop(X, Y, VX, VY, lo, hi, x1, y1, vx1, vy1, k, tiny, dmin2, keep, s
         # (2 / a)(sqrt(bw² + a d) - bw) (the same number; where the difference cancels,
         # its error is ~1e-16 absolute in double precision, far inside LB_SLACK at the
         # costs compared; in single precision single_margin covers it).
-        # With b > 0 only the splits w = 1/4 and 3/4 are tried: each costs a square
-        # root, the pass's bottleneck, and the four of w = 1/4 .. 1 found only ~4 % fewer
-        # nodes below the k-th cost. With b = 0 all four are nearly free (c_w sqrt(D)).
+        # With b > 0 only the split w = 3/4 is tried: each split costs a square root, the
+        # pass's bottleneck (single precision: 2.14 ns per node with four, 1.40 with
+        # one), and the four of w = 1/4 .. 1 leave only 5 % fewer nodes below the k-th
+        # cost (a 10 000-node tree: 126 against 133 per query pair). With b = 0 all four
+        # are nearly free (c_w sqrt(D)).
         b = abs(bs)
         best = s
-        bw = k1 * b
-        v = i1 * (math.sqrt(bw * bw + a1 * d) - bw) + s * s1
-        best = v if v > best else best
         bw = k3 * b
         v = i3 * (math.sqrt(bw * bw + a3 * d) - bw) + s * s3
         best = v if v > best else best
@@ -620,7 +617,7 @@ def bounds_span32(xt32, lo, hi, x, origin, sqrt_r, a_coef, margin, lb_to, lb_fro
     k = bound_constants(sqrt_r, a_coef)
     k32 = (
         f4(k[0]), f4(k[1]), f4(k[2]), f4(k[3]), f4(k[4]), f4(k[5]), f4(k[6]), f4(k[7]), f4(k[8]), f4(k[9]),
-        f4(k[10]), f4(k[11]), f4(k[12]), f4(k[13]), f4(k[14]), f4(k[15]), f4(k[16]), f4(k[17]),
+        f4(k[10]), f4(k[11]), f4(k[12]), f4(k[13]), f4(k[14]),
     )  # fmt: skip
     _bounds_loop(
         xt32[0], xt32[1], xt32[2], xt32[3], lo, hi,
