@@ -49,28 +49,31 @@ across ``Δp`` (``D = |Δp|``, ``b = max(0, v̄·Δp/D)``, ``p = |v̄ × Δp|/D`
   ``max τ³(h - wτ) = 27h⁴/(256 w³)``);
 * ``(1 - w)τ + r(|Δv|² + 12 p²)/τ >= 2 sqrt((1 - w) r (|Δv|² + 12 p²))``.
 
-.. math:: c^* \ge \max_{w \in \{0, 1/4, 1/2, 3/4, 1\}} \left[
+.. math:: c^* \ge \max_{w \in W} \left[
           \frac{2D}{b/w + \sqrt{b^2/w^2 + 4aD/w^{3/2}}}
           + 2\sqrt{(1 - w)\, r\, (|\Delta v|^2 + 12 p^2)} \right]
 
-It is exact for rest-to-rest moves and within ~6 % of ``c*`` for the median pair of
-sampled states. The vectorised pass (:func:`lower_bounds`) costs ~6.5 ns per node for
-both directions (of the two, one has ``b = 0``, whose time terms are multiples of
-``sqrt(D)``; the other's are written without a division), against ~120 ns per exact
-quartic solve (``solve_pair``); at 1000 nodes it leaves ~50 exact
-solves per neighbour query instead of 1000.
+over the splits ``W = {0, 1/4, 1/2, 3/4, 1}`` where ``b = 0`` and ``W = {0, 3/4}``
+where ``b > 0`` (each split there costs a square root). It is exact for rest-to-rest
+moves. The vectorised pass (:func:`lower_bounds`) costs ~4 ns per node for both
+directions (of the two, one has ``b = 0``, whose time terms are multiples of
+``sqrt(D)``; the other's are written without a division), against ~110 ns per exact
+quartic solve (``solve_pair``); at 1000 nodes it leaves ~37 exact solves per neighbour
+query instead of 1000.
 
 From :data:`SINGLE_MIN_NODES` nodes the same pass runs in single precision
-(:func:`bounds_span32`, eight lanes instead of four: ~2 ns per node in a compiled loop),
+(:func:`bounds_span32`, eight lanes instead of four: ~1.4 ns per node in a compiled loop),
 less an error margin (:func:`single_margin`) derived from the rounding of float32 and
 the magnitudes of the states, positions taken from the root's. On the field the margin
 is ~0.015 in cost units, ~100 times the largest error measured, and the pass is used
 only while the margin stays below :data:`SINGLE_MAX_MARGIN` of the k-th cost, so the
 bound is hardly looser. The neighbours found are the same.
 
-Neighbour queries visit the nodes whose bound is below a cut (from the previous query's
-``k``-th cost) in (nearly) rising order of the bound, by a counting sort into buckets,
-so they stop soon after the ``k`` nearest are found.
+Neighbour queries visit the nodes whose bound is below a cut in (nearly) rising order of
+the bound, by a counting sort into buckets, so they stop soon after the ``k`` nearest
+are found. The cut comes from the query's own bounds (a low order statistic of a
+subsample, :func:`_first_cut`, ~2 % of the nodes pass it), and the two queries of an
+iteration share one branch-free scan for their candidates (:func:`_collect_pair`).
 
 Large trees (:data:`INDEX_MIN_NODES`) answer the same queries through an
 :class:`Index`: blocks of nearby states whose boxes get a bound of their own
@@ -139,10 +142,11 @@ NEED_SPACE = 3
 #: :class:`Index` (:func:`nearest_indexed`); smaller ones by the linear bound pass
 #: (:func:`lower_bounds`, :func:`nearest`), which is faster there. ``kinoplan bench
 #: planner`` times one iteration's two queries both ways on grown benchmark trees (CPU,
-#: one core): 114 against 194 us at 10 000 nodes, and about equal at 30 000 (358 against
-#: 372 us in one run, 295 against 257 in another). Both are exact, so the switch changes
-#: no plan. The driver passes it in ``fp[FP_INDEX_FROM]``.
-INDEX_MIN_NODES = 32768
+#: one core): 54 against 156 us at 10 000 nodes, 132 against 224 at 30 000; the same
+#: timing gave 276 against 342 at 60 000 and 436 against 482 at 100 000 (the index grows
+#: ×1.4-1.5 per doubling, the pass ×2). Both are exact, so the switch changes no plan.
+#: The driver passes it in ``fp[FP_INDEX_FROM]``.
+INDEX_MIN_NODES = 131072
 
 #: States per block of the :class:`Index` [-]: small blocks have tight boxes, large ones
 #: make the coarse pass over all blocks (:func:`block_bounds`) short.
@@ -180,10 +184,10 @@ MAX_NEIGHBORS = 64
 #: every edge has positive cost and rewiring can never close a cycle.
 MIN_EDGE_DURATION = 1e-9
 
-#: The linear neighbour search (:func:`nearest`) first takes the nodes whose bound is
-#: below GUESS_MARGIN times the previous query's ``k``-th cost [-] (the k-th cost drifts
-#: slowly, so the cut rarely proves too low; then the rest are tried as well), and sorts
-#: them into N_BUCKETS buckets of the bound, so that they are solved nearly in rising order.
+#: Where a query's own bounds give no first cut (:func:`_first_cut`), the linear
+#: neighbour search (:func:`nearest`) takes the nodes whose bound is below GUESS_MARGIN
+#: times the previous query's ``k``-th cost [-] first. Either way it sorts them into
+#: N_BUCKETS buckets of the bound, so that they are solved nearly in rising order.
 GUESS_MARGIN = 1.25
 N_BUCKETS = 32
 #: Rounds of the linear search, the cut doubling each time, before the rest are tried
@@ -724,19 +728,15 @@ def _first_cut(scratch, lb, first, n, k, guess):
 @njit(refcounts=False)
 def _scan_band(lb, first, n, lo, hi, cand, cbk, bucket):
     """The nodes in slots ``first .. n - 1`` with ``lo <= lb < hi`` into ``cand``, their
-    buckets into ``cbk`` and the bucket counts into ``bucket[1:]``; returns how many."""
-    inv = 1.0 / ((hi - lo) / N_BUCKETS)
+    buckets into ``cbk`` and the bucket counts into ``bucket[1:]``; returns how many.
+    (A later round of :func:`nearest`; the first is :func:`_collect_pair`'s.)"""
     for b in range(N_BUCKETS + 1):
         bucket[b] = 0
     c = 0
     for i in range(first, n):
-        v = lb[i]
-        if v < hi and not v < lo:
-            b = _bucket_of(v, lo, inv)
-            cand[c] = i
-            cbk[c] = b
-            bucket[b + 1] += 1
-            c += 1
+        cand[c] = i
+        c += (lo <= lb[i]) & (lb[i] < hi)
+    _count_buckets(lb, cand, cbk, bucket, c, lo, 1.0 / ((hi - lo) / N_BUCKETS))
     return c
 
 
@@ -772,8 +772,8 @@ def _collect_pair(tree, scratch, lb_to, lb_from, n, k):
         c0 += lb_to[i] < cut0
         cand1[c1] = i
         c1 += lb_from[i] < cut1
-    _count_buckets(lb_to, cand0, cbk0, h0, c0, inv0)
-    _count_buckets(lb_from, cand1, cbk1, h1, c1, inv1)
+    _count_buckets(lb_to, cand0, cbk0, h0, c0, 0.0, inv0)
+    _count_buckets(lb_from, cand1, cbk1, h1, c1, 0.0, inv1)
     scratch.ncand[0] = c0
     scratch.ncand[1] = c1
     scratch.ccut[0] = cut0
@@ -781,11 +781,11 @@ def _collect_pair(tree, scratch, lb_to, lb_from, n, k):
 
 
 @njit(inline="always", refcounts=False)
-def _count_buckets(lb, cand, cbk, bucket, c, inv):
-    """The buckets (band from 0) of the ``c`` candidates ``cand`` into ``cbk``, their
+def _count_buckets(lb, cand, cbk, bucket, c, lo, inv):
+    """The buckets (band from ``lo``) of the ``c`` candidates ``cand`` into ``cbk``, their
     counts into ``bucket[1:]``."""
     for j in range(c):
-        b = _bucket_of(lb[cand[j]], 0.0, inv)
+        b = _bucket_of(lb[cand[j]], lo, inv)
         cbk[j] = b
         bucket[b + 1] += 1
 
@@ -1213,18 +1213,19 @@ def _prepare_bounds(tree, scratch, index, n, x, fp):
     scratch.ncand[0] = -1
     scratch.ncand[1] = -1
     if not n > fp[FP_INDEX_FROM]:
-        ahead = n - 1 > _k_of(fp, n) + 1  # both queries will scan
+        k = _k_of(fp, n)
+        ahead = n - 1 > k + 1  # both queries will scan
         # As plain Python, float32 arithmetic is no faster, only slower to box.
         if JIT_ENABLED and n >= SINGLE_MIN_NODES:
             margin = single_margin(tree, n, x, r)
             if margin <= SINGLE_MAX_MARGIN * min(tree.guess[0], tree.guess[1]):
                 bounds_span32(tree.xt32, 0, n, x, tree.xs[0], sqrt_r, a_coef, margin, scratch.lb32, scratch.lb232)
                 if ahead:
-                    _collect_pair(tree, scratch, scratch.lb32, scratch.lb232, n, _k_of(fp, n))
+                    _collect_pair(tree, scratch, scratch.lb32, scratch.lb232, n, k)
                 return True
         lower_bounds(tree.xt, n, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
         if ahead:
-            _collect_pair(tree, scratch, scratch.lb, scratch.lb2, n, _k_of(fp, n))
+            _collect_pair(tree, scratch, scratch.lb, scratch.lb2, n, k)
         return False
     _refresh_index(tree, index, n, r)
     block_bounds(index, x, r)
@@ -1533,6 +1534,7 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
     j = choose_parent(tree, scratch, x, count, math.inf, fp, world)
     if j < 0:
         counters[REJECTED] += 1
+        scratch.ncand[1] = -1  # the children's lists were for x: no later query may take them
         return False
     new = n
     for d in range(4):
