@@ -101,10 +101,11 @@ def test_first_cut_is_a_margin_over_a_low_order_statistic_of_the_subsample():
     assert K._first_cut(scratch, np.zeros(500), 0, 500, 37, 2.0) == K.GUESS_MARGIN * 2.0
 
 
-@pytest.mark.parametrize("n", [300, 2000])
+@pytest.mark.parametrize("n", [200, 300, 2000])
 def test_both_queries_of_an_iteration_share_one_scan_and_stay_exact(n):
-    """_prepare_bounds scans once for both queries (_collect_pair), in single precision
-    from SINGLE_MIN_NODES when compiled; the two queries on its lists find the exact
+    """_prepare_bounds scans once for both queries (_collect_pair), in double precision
+    below SINGLE_MIN_NODES and in single precision from there when compiled (the pass
+    reports which); the two queries on its lists find the exact
     neighbours (parents from every slot, children from slot 1 on), also with many equal
     states, which give bounds of 0."""
     rng = np.random.default_rng(n)
@@ -121,6 +122,7 @@ def test_both_queries_of_an_iteration_share_one_scan_and_stay_exact(n):
     for trial in range(30):
         x = _states(rng, 1)[0] if trial % 5 else xs[int(rng.integers(0, n))].copy()
         single = K._prepare_bounds(tree, scratch, index, n, x, fp)
+        assert single == (K.JIT_ENABLED and n >= K.SINGLE_MIN_NODES)
         assert np.all(scratch.ncand >= 0)  # collected ahead for both
         for g, (first, backward) in enumerate(((0, True), (1, False))):
             count = K._neighbors(tree, scratch, index, first, n, x, backward, fp, k, g, single)
