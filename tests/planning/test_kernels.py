@@ -121,7 +121,7 @@ def test_both_queries_of_an_iteration_share_one_scan_and_stay_exact(n):
     k = K._k_of(fp, n)
     for trial in range(30):
         x = _states(rng, 1)[0] if trial % 5 else xs[int(rng.integers(0, n))].copy()
-        single = K._prepare_bounds(tree, scratch, index, n, x, fp)
+        single = K._prepare_bounds(tree, scratch, index, n, x, fp, k)
         assert single == (K.JIT_ENABLED and n >= K.SINGLE_MIN_NODES)
         assert np.all(scratch.ncand >= 0)  # collected ahead for both
         for g, (first, backward) in enumerate(((0, True), (1, False))):

@@ -163,7 +163,7 @@ def _query_pairs(tree, scratch, index, xs, fp, k):
     n = tree.counters[K.N_NODES]
     total = 0.0
     for q in range(xs.shape[0]):
-        single = K._prepare_bounds(tree, scratch, index, n, xs[q], fp)
+        single = K._prepare_bounds(tree, scratch, index, n, xs[q], fp, k)
         c = K._neighbors(tree, scratch, index, 0, n, xs[q], True, fp, k, 0, single)
         total += scratch.keys[c - 1]
         c = K._neighbors(tree, scratch, index, 1, n, xs[q], False, fp, k, 1, single)

@@ -1202,9 +1202,10 @@ def nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g, lb):
 
 
 @njit(refcounts=False)
-def _prepare_bounds(tree, scratch, index, n, x, fp):
-    """The bounds both neighbour queries for ``x`` need: in a small tree, every node's
-    (the linear pass); in a large one, the blocks' and the pending nodes'. Returns
+def _prepare_bounds(tree, scratch, index, n, x, fp, k):
+    """The bounds both neighbour queries for ``x`` (``k`` neighbours each) need: in a
+    small tree, every node's (the linear pass), and both queries' first candidates
+    (:func:`_collect_pair`); in a large one, the blocks' and the pending nodes'. Returns
     whether the linear pass ran in single precision (into ``scratch.lb32``, ``lb232``;
     :func:`bounds_span32`) rather than into ``scratch.lb``, ``lb2``."""
     r = fp[FP_R]
@@ -1213,7 +1214,6 @@ def _prepare_bounds(tree, scratch, index, n, x, fp):
     scratch.ncand[0] = -1
     scratch.ncand[1] = -1
     if not n > fp[FP_INDEX_FROM]:
-        k = _k_of(fp, n)
         ahead = n - 1 > k + 1  # both queries will scan
         # As plain Python, float32 arithmetic is no faster, only slower to box.
         if JIT_ENABLED and n >= SINGLE_MIN_NODES:
@@ -1529,7 +1529,7 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
     cbuf = scratch.cbuf
     r = fp[FP_R]
     n = counters[N_NODES]
-    single = _prepare_bounds(tree, scratch, index, n, x, fp)
+    single = _prepare_bounds(tree, scratch, index, n, x, fp, k)
     count = _neighbors(tree, scratch, index, 0, n, x, True, fp, k, 0, single)
     j = choose_parent(tree, scratch, x, count, math.inf, fp, world)
     if j < 0:
