@@ -101,6 +101,19 @@ def test_first_cut_is_a_margin_over_a_low_order_statistic_of_the_subsample():
     assert K._first_cut(scratch, np.zeros(500), 0, 500, 37, 2.0) == K.GUESS_MARGIN * 2.0
 
 
+def test_a_cut_in_the_bounds_precision_selects_the_same_nodes():
+    rng = np.random.default_rng(9)
+    for dtype in (np.float32, np.float64):
+        lb = rng.uniform(0.0, 4.0, 5000).astype(dtype)
+        for cut in (*rng.uniform(0.0, 4.0, 50), 0.1, 1.0 / 3.0, float(lb[7]), float(lb[8]) * (1.0 + 1e-12)):
+            cut = np.float64(cut)  # (numpy compares a float32 array with a Python float in float32)
+            c = dtype(K._cut_in(lb, cut))
+            assert c == K._cut_in(lb, cut)  # a number of that precision
+            np.testing.assert_array_equal(lb < c, lb < cut)
+            # the smallest such number: one step below it is below the cut
+            assert np.nextafter(c, dtype(-np.inf)) < cut <= c
+
+
 @pytest.mark.parametrize("n", [200, 300, 2000])
 def test_both_queries_of_an_iteration_share_one_scan_and_stay_exact(n):
     """_prepare_bounds scans once for both queries (_collect_pair), in double precision
@@ -124,6 +137,11 @@ def test_both_queries_of_an_iteration_share_one_scan_and_stay_exact(n):
         single = K._prepare_bounds(tree, scratch, index, n, x, fp, k)
         assert single == (K.JIT_ENABLED and n >= K.SINGLE_MIN_NODES)
         assert np.all(scratch.ncand >= 0)  # collected ahead for both
+        # The lists are every node under its query's cut, in slot order.
+        bounds = (scratch.lb32, scratch.lb232) if single else (scratch.lb, scratch.lb2)
+        for g, first in ((0, 0), (1, 1)):
+            under = first + np.flatnonzero(bounds[g][first:n] < scratch.ccut[g])
+            np.testing.assert_array_equal(scratch.cand[g, : scratch.ncand[g]], under)
         for g, (first, backward) in enumerate(((0, True), (1, False))):
             count = K._neighbors(tree, scratch, index, first, n, x, backward, fp, k, g, single)
             assert scratch.ncand[g] == -1  # taken

@@ -271,6 +271,7 @@ class Scratch(NamedTuple):
     hit: np.ndarray  # float64 (CONTACT_ROWS, 10) work array of the edge check
     lb32: np.ndarray  # float32 (cap,) bounds on c*(node, x) from bounds_span32
     lb232: np.ndarray  # float32 (cap,) bounds on c*(x, node) from bounds_span32
+    flag: np.ndarray  # uint8 (cap,) which of the two first cuts each node is under (_collect_pair)
 
 
 def new_tree(cap: int) -> Tree:
@@ -315,6 +316,7 @@ def new_scratch(cap: int) -> Scratch:
         hit=np.empty((CONTACT_ROWS, 10)),
         lb32=np.empty(cap, dtype=np.float32),
         lb232=np.empty(cap, dtype=np.float32),
+        flag=np.empty(cap, dtype=np.uint8),
     )
 
 
@@ -741,39 +743,72 @@ def _scan_band(lb, first, n, lo, hi, cand, cbk, bucket):
 
 
 @njit(refcounts=False)
+def _cut_in(lb, cut):
+    """``cut`` in the precision of the bounds ``lb``, rounded up: for every bound ``v``,
+    ``v < _cut_in(lb, cut)`` exactly when ``v < cut``, so a comparison in that
+    precision (which vectorises with as many lanes as the bounds) selects the same nodes."""
+    t = lb.dtype.type
+    c = t(cut)
+    if float(c) < cut:  # (as plain Python, numpy would compare in float32)
+        c = np.nextafter(c, t(math.inf))
+    return c
+
+
+@njit(refcounts=False)
+def _flag_pair(lb_to, lb_from, n, cut0, cut1, flag):
+    """``flag[i]`` for slots ``0 .. n - 1``: bit 0 where ``lb_to[i] < cut0``, bit 1 where
+    ``lb_from[i] < cut1`` (one vectorised loop in the bounds' precision)."""
+    c0 = _cut_in(lb_to, cut0)
+    c1 = _cut_in(lb_from, cut1)
+    one = np.uint8(1)
+    for i in range(n):
+        flag[i] = np.uint8(lb_to[i] < c0) | (np.uint8(lb_from[i] < c1) << one)
+
+
+@njit(refcounts=False)
 def _collect_pair(tree, scratch, lb_to, lb_from, n, k):
     """:func:`_scan_band` of both queries of an iteration in one scan, ahead of them: the
     parents' band ``[0, cut0)`` of ``lb_to`` over slots ``0 .. n - 1`` (query kind 0)
     and the children's band ``[0, cut1)`` of ``lb_from`` over slots ``1 .. n - 1`` (kind
     1), at their first cuts (:func:`_first_cut`). :func:`nearest` takes the lists when
-    it is asked that query next."""
+    it is asked that query next.
+
+    In three loops, none with a branch per node: a vectorised one flags the nodes under
+    either cut (:func:`_flag_pair`); a compaction lists the flagged ones (~4 % of a
+    10 000-node tree), in slot order; and that short list is split into the two queries'
+    lists. (A single loop that compares and compacts both lists costs ~1.25 ns per node
+    at 10 000 nodes, these three ~0.75; a branch per node would be mispredicted at each
+    node that passes.)"""
     cut0 = _first_cut(scratch, lb_to, 0, n, k, tree.guess[0])
     cut1 = _first_cut(scratch, lb_from, 1, n, k, tree.guess[1])
-    if not (cut0 > 0.0 and cut1 > 0.0):
+    if not (cut0 > 0.0 and cut1 > 0.0) or n < 1:
         return
+    flag = scratch.flag
+    _flag_pair(lb_to, lb_from, n, cut0, cut1, flag)
+    flag[0] &= np.uint8(1)  # the root: a parent, never a child
+    both = scratch.order  # free until _solve_band's counting sort
+    c = 0
+    for i in range(n):
+        both[c] = i
+        c += flag[i] != 0
     cand0 = scratch.cand[0]
     cand1 = scratch.cand[1]
-    cbk0 = scratch.cbk[0]
-    cbk1 = scratch.cbk[1]
+    c0 = 0
+    c1 = 0
+    for j in range(c):
+        i = both[j]
+        f = flag[i]
+        cand0[c0] = i
+        c0 += f & 1
+        cand1[c1] = i
+        c1 += f >> 1
     h0 = scratch.bucket[0]
     h1 = scratch.bucket[1]
-    inv0 = 1.0 / (cut0 / N_BUCKETS)
-    inv1 = 1.0 / (cut1 / N_BUCKETS)
     for b in range(N_BUCKETS + 1):
         h0[b] = 0
         h1[b] = 0
-    c0 = 1 if n > 0 and lb_to[0] < cut0 else 0  # the root: a parent, never a child
-    c1 = 0
-    cand0[0] = 0
-    # Branch-free: every node is written, and the count moves on where it is under the
-    # cut (a branch per node would be mispredicted at each of the ~2 % that are).
-    for i in range(1, n):
-        cand0[c0] = i
-        c0 += lb_to[i] < cut0
-        cand1[c1] = i
-        c1 += lb_from[i] < cut1
-    _count_buckets(lb_to, cand0, cbk0, h0, c0, 0.0, inv0)
-    _count_buckets(lb_from, cand1, cbk1, h1, c1, 0.0, inv1)
+    _count_buckets(lb_to, cand0, scratch.cbk[0], h0, c0, 0.0, 1.0 / (cut0 / N_BUCKETS))
+    _count_buckets(lb_from, cand1, scratch.cbk[1], h1, c1, 0.0, 1.0 / (cut1 / N_BUCKETS))
     scratch.ncand[0] = c0
     scratch.ncand[1] = c1
     scratch.ccut[0] = cut0
