@@ -776,12 +776,12 @@ def _collect_pair(tree, scratch, lb_to, lb_from, n, k):
     In three loops, none with a branch per node: a vectorised one flags the nodes under
     either cut (:func:`_flag_pair`); a compaction lists the flagged ones (~4 % of a
     10 000-node tree), in slot order; and that short list is split into the two queries'
-    lists. (A single loop that compares and compacts both lists costs ~1.25 ns per node
-    at 10 000 nodes, these three ~0.75; a branch per node would be mispredicted at each
-    node that passes.)"""
+    lists. (One loop that compared and compacted both lists cost ~1.6 ns per node at
+    10 000 nodes over varied queries, first cuts and bucket counts included; these three
+    ~1.05. A branch per node would be mispredicted at each node that passes.)"""
     cut0 = _first_cut(scratch, lb_to, 0, n, k, tree.guess[0])
     cut1 = _first_cut(scratch, lb_from, 1, n, k, tree.guess[1])
-    if not (cut0 > 0.0 and cut1 > 0.0) or n < 1:
+    if not (cut0 > 0.0 and cut1 > 0.0):
         return
     flag = scratch.flag
     _flag_pair(lb_to, lb_from, n, cut0, cut1, flag)
