@@ -17,6 +17,7 @@ from ._jit import njit
 __all__ = [
     "depressed_quartic_candidates",
     "depressed_quartic_candidates_scalar",
+    "ferrari_candidates_scalar",
     "largest_cubic_root_scalar",
     "largest_real_cubic_root",
     "real_cubic_roots",
@@ -178,7 +179,15 @@ def _polish_quartic(x, P, Q, S, steps):
 def depressed_quartic_candidates_scalar(P, Q, S):
     """:func:`depressed_quartic_candidates` for one quartic ``x^4 + P x^2 + Q x + S``
     (compiled): the five candidates, each polished by Newton steps."""
-    y = largest_cubic_root_scalar(-P / 2.0, -S, P * S / 2.0 - Q * Q / 8.0)
+    return ferrari_candidates_scalar(P, Q, S, largest_cubic_root_scalar(-P / 2.0, -S, P * S / 2.0 - Q * Q / 8.0))
+
+
+@njit(refcounts=False, inline="always")
+def ferrari_candidates_scalar(P, Q, S, y):
+    """The five polished candidates of :func:`depressed_quartic_candidates_scalar`, given
+    ``y``, the largest root of its resolvent cubic. (A separate step so that two solves
+    can compute both resolvents first and overlap them,
+    :func:`~kinoplan.dynamics.double_integrator.solve_scalars_two`.)"""
     w = math.sqrt(max(2.0 * y - P, 0.0))
     h = math.sqrt(max(y * y - S, 0.0))
     if Q < 0.0:

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import kinoplan as kp
-from kinoplan.dynamics.double_integrator import cost_at, solve_pair, solve_tau
+from kinoplan.dynamics.double_integrator import cost_at, solve_pair, solve_scalars, solve_scalars_two, solve_tau
 
 PAPER_START = [2.3, -2.3, 1.0, -1.0]
 PAPER_GOAL = [0.0, 0.0, 0.0, 0.0]
@@ -253,3 +253,24 @@ def test_solve_pair_matches_solve_tau_on_thousands_of_pairs(r):
         assert tj == pytest.approx(float(tau[k]), rel=1e-6, abs=1e-12), k
     costs = np.array([solve_pair(a, b, r)[1] for a, b in zip(x0, x1)])
     assert np.mean(np.abs(costs - cost) <= 1e-12 * cost) > 0.99  # and to rounding nearly always
+
+
+@pytest.mark.parametrize("r", [0.02, 0.5, 2.0])
+def test_two_solves_at_once_are_bit_identical_to_two_single_solves(r):
+    """solve_scalars_two (what the planner's neighbour walks call, for speed) returns bit
+    for bit what solve_scalars returns for each pair, over the parity pairs (discrete,
+    nearly equal, resting, rescaled and equal-position ones), equal states included, in
+    both orders."""
+    rng = np.random.default_rng(int(r * 100) + 7)
+    x0, x1 = _parity_pairs(rng, 2000)
+    x1[::97] = x0[::97]  # equal states: tau* = 0, c* = 0
+    steps = np.concatenate([x1[:, :2] - x0[:, :2], x0[:, 2:], x1[:, 2:]], axis=1)
+    single = np.array([solve_scalars(*row, r) for row in steps])
+    assert np.all(single[::97] == 0.0)
+    for i, j in ((0, 1), (1, 0)):
+        two = np.array([solve_scalars_two(*p, *q, r) for p, q in zip(steps[i::2], steps[j::2])])
+        np.testing.assert_array_equal(two[:, :2], single[i::2])
+        np.testing.assert_array_equal(two[:, 2:], single[j::2])
+        # bit for bit (assert_array_equal takes -0.0 for 0.0)
+        assert two[:, :2].tobytes() == single[i::2].tobytes()
+        assert two[:, 2:].tobytes() == single[j::2].tobytes()

@@ -90,7 +90,7 @@ import numpy as np
 
 from .._cubic import hermite_into
 from .._jit import JIT_ENABLED, njit
-from ..dynamics.double_integrator import cost_at_pair, solve_pair, solve_scalars
+from ..dynamics.double_integrator import cost_at_pair, solve_pair, solve_scalars, solve_scalars_two
 from ..dynamics.limits import fit_duration
 from ..world.collision import CONTACT_ROWS, edge_first_contact_into
 
@@ -667,11 +667,12 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
         cut = _first_cut(scratch, lb, first, n, k, guess[g]) if m > k + 1 else 0.0
     if not cut > 0.0 or m <= k + 1:
         # Small tree or no guess yet: every node is a candidate anyway.
+        held = -1
         for i in range(first, n):
             if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
                 continue
-            tau, c = _solve_row(xs, i, x, backward, r)
-            count = _keep(keys, sidx, taus, counters, count, k, c, i, tau)
+            held, count = _offer(xs, keys, sidx, taus, counters, held, i, x, backward, r, k, count)
+        count = _release(xs, keys, sidx, taus, counters, held, x, backward, r, k, count)
     else:
         lo = 0.0
         for rnd in range(GUESS_ROUNDS):
@@ -686,10 +687,11 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
             cut *= 2.0
         else:
             # Still short of the k-th best: the nodes left out, unordered.
+            held = -1
             for i in range(first, n):
                 if not lb[i] < lo and not (count == k and lb[i] * LB_SLACK >= keys[k - 1]):
-                    tau, c = _solve_row(xs, i, x, backward, r)
-                    count = _keep(keys, sidx, taus, counters, count, k, c, i, tau)
+                    held, count = _offer(xs, keys, sidx, taus, counters, held, i, x, backward, r, k, count)
+            count = _release(xs, keys, sidx, taus, counters, held, x, backward, r, k, count)
     if count == k:
         guess[g] = keys[k - 1]
     return count
@@ -848,6 +850,7 @@ def _solve_band(tree, scratch, g, c, x, backward, r, k, lb, lo, hi, count):
         order[bucket[b]] = cand[j]
         bucket[b] += 1
     start = 0
+    held = -1
     for b in range(N_BUCKETS):
         if count == k and (lo + b * width) * LB_SLACK >= keys[k - 1]:
             break
@@ -855,10 +858,9 @@ def _solve_band(tree, scratch, g, c, x, backward, r, k, lb, lo, hi, count):
             i = order[j]
             if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
                 continue
-            tau, cc = _solve_row(xs, i, x, backward, r)
-            count = _keep(keys, sidx, taus, counters, count, k, cc, i, tau)
+            held, count = _offer(xs, keys, sidx, taus, counters, held, i, x, backward, r, k, count)
         start = bucket[b]
-    return count
+    return _release(xs, keys, sidx, taus, counters, held, x, backward, r, k, count)
 
 
 @njit(refcounts=False)
@@ -1290,6 +1292,48 @@ def _solve_row(xs, i, x, backward, r):
     if backward:
         return solve_scalars(x[0] - xs[i, 0], x[1] - xs[i, 1], xs[i, 2], xs[i, 3], x[2], x[3], r)
     return solve_scalars(xs[i, 0] - x[0], xs[i, 1] - x[1], x[2], x[3], xs[i, 2], xs[i, 3], r)
+
+
+@njit(refcounts=False)
+def _solve_rows(xs, i, j, x, backward, r):
+    """:func:`_solve_row` for nodes ``i`` and ``j`` at once (:func:`solve_scalars_two`):
+    ``(tau_i, c_i, tau_j, c_j)``."""
+    if backward:
+        return solve_scalars_two(
+            x[0] - xs[i, 0], x[1] - xs[i, 1], xs[i, 2], xs[i, 3], x[2], x[3],
+            x[0] - xs[j, 0], x[1] - xs[j, 1], xs[j, 2], xs[j, 3], x[2], x[3], r,
+        )  # fmt: skip
+    return solve_scalars_two(
+        xs[i, 0] - x[0], xs[i, 1] - x[1], x[2], x[3], xs[i, 2], xs[i, 3],
+        xs[j, 0] - x[0], xs[j, 1] - x[1], x[2], x[3], xs[j, 2], xs[j, 3], r,
+    )  # fmt: skip
+
+
+# A walk solves its candidates in pairs, which overlap (solve_scalars_two): a candidate
+# waits in `held` (-1: none) until a second one comes, and both are kept in the order
+# they came. The second was tested against the k-th cost before the first was kept; if
+# the first lowered it below the second's bound, the second is solved in vain and
+# rejected by _insert_sorted (its cost is at least its bound), so the lists are those of
+# solving one at a time.
+@njit(inline="always", refcounts=False)
+def _offer(xs, keys, idx, taus, counters, held, i, x, backward, r, k, count):
+    """Hold candidate ``i``, or solve it with the held one and keep both; returns the new
+    ``(held, count)``."""
+    if held < 0:
+        return i, count
+    tau1, c1, tau2, c2 = _solve_rows(xs, held, i, x, backward, r)
+    count = _keep(keys, idx, taus, counters, count, k, c1, held, tau1)
+    count = _keep(keys, idx, taus, counters, count, k, c2, i, tau2)
+    return -1, count
+
+
+@njit(inline="always", refcounts=False)
+def _release(xs, keys, idx, taus, counters, held, x, backward, r, k, count):
+    """Solve and keep the candidate still held at the end of a walk; returns the count."""
+    if held < 0:
+        return count
+    tau, c = _solve_row(xs, held, x, backward, r)
+    return _keep(keys, idx, taus, counters, count, k, c, held, tau)
 
 
 @njit(refcounts=False)
