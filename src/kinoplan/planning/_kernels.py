@@ -73,7 +73,10 @@ Neighbour queries visit the nodes whose bound is below a cut in (nearly) rising 
 the bound, by a counting sort into buckets, so they stop soon after the ``k`` nearest
 are found. The cut comes from the query's own bounds (a low order statistic of a
 subsample, :func:`_first_cut`, ~2 % of the nodes pass it), and the two queries of an
-iteration share one branch-free scan for their candidates (:func:`_collect_pair`).
+iteration share one branch-free scan for their candidates (:func:`_collect_pair`). The
+walks solve their candidates two at a time (:func:`_offer`,
+:func:`~kinoplan.dynamics.double_integrator.solve_scalars_two`), so that the two solves'
+chains of dependent operations overlap: ~88 instead of ~113 ns per solve.
 
 Large trees (:data:`INDEX_MIN_NODES`) answer the same queries through an
 :class:`Index`: blocks of nearby states whose boxes get a bound of their own
