@@ -143,7 +143,7 @@ def solve_scalars(dpx, dpy, v0x, v0y, v1x, v1y, r):
     taken in the query's direction.
     """
     a, P, Q, S = _quartic_of(dpx, dpy, v0x, v0y, v1x, v1y, r)
-    if a == 0.0 and v0x == v1x and v0y == v1y:
+    if _equal_states(a, v0x, v0y, v1x, v1y):
         return 0.0, 0.0
     x0_, x1_, x2_, x3_, x4_ = depressed_quartic_candidates_scalar(P, Q, S)
     return _best_candidate(dpx, dpy, v0x, v0y, v1x, v1y, r, x0_, x1_, x2_, x3_, x4_)
@@ -168,11 +168,18 @@ def solve_scalars_two(dpx, dpy, v0x, v0y, v1x, v1y, ex, ey, w0x, w0y, w1x, w1y, 
     q0, q1, q2, q3, q4 = ferrari_candidates_scalar(P2, Q2, S2, y2)
     tau1, c1 = _best_candidate(dpx, dpy, v0x, v0y, v1x, v1y, r, p0, p1, p2, p3, p4)
     tau2, c2 = _best_candidate(ex, ey, w0x, w0y, w1x, w1y, r, q0, q1, q2, q3, q4)
-    if a1 == 0.0 and v0x == v1x and v0y == v1y:  # equal states (solved anyway, then set)
+    if _equal_states(a1, v0x, v0y, v1x, v1y):  # (solved anyway, then set)
         tau1, c1 = 0.0, 0.0
-    if a2 == 0.0 and w0x == w1x and w0y == w1y:
+    if _equal_states(a2, w0x, w0y, w1x, w1y):
         tau2, c2 = 0.0, 0.0
     return tau1, c1, tau2, c2
+
+
+@njit(refcounts=False, inline="always")
+def _equal_states(a, v0x, v0y, v1x, v1y):
+    """Whether a pair with ``|Δp|² = a`` and velocities ``v0``, ``v1`` is one state twice:
+    no motion is needed (``tau* = 0``, ``c* = 0``)."""
+    return a == 0.0 and v0x == v1x and v0y == v1y
 
 
 @njit(refcounts=False, inline="always")

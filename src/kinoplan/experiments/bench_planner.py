@@ -181,7 +181,7 @@ def _queries_us(sizes, n_queries: int, repeats: int) -> list:
         run = _grown_run(1000, n)
         tree, scratch, fp = run.kt, run.scratch, run.fp
         nodes = int(tree.counters[K.N_NODES])
-        k = max(1, min(math.ceil(fp[K.FP_K_FACTOR] * math.log(nodes + 1.0)), K.MAX_NEIGHBORS))
+        k = K._k_of(fp, nodes)
         blocks = -(-n_queries // rrt_star.SAMPLE_BLOCK)
         xs = np.concatenate([run._draw(rng)[0] for _ in range(blocks)])[:n_queries]  # as the planner samples
         row: dict[str, Any] = {"tree_size": nodes, "k": k}

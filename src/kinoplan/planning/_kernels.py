@@ -653,12 +653,8 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
     (:func:`_collect_pair`). Fills ``scratch.keys`` (edge costs, ascending), ``idx``,
     ``taus`` and returns the count.
     """
-    xs = tree.xs
-    counters = tree.counters
     guess = tree.guess
     keys = scratch.keys
-    sidx = scratch.idx
-    taus = scratch.taus
     count = 0
     m = n - first
     ahead = scratch.ncand[g]
@@ -670,12 +666,7 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
         cut = _first_cut(scratch, lb, first, n, k, guess[g]) if m > k + 1 else 0.0
     if not cut > 0.0 or m <= k + 1:
         # Small tree or no guess yet: every node is a candidate anyway.
-        held = -1
-        for i in range(first, n):
-            if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
-                continue
-            held, count = _offer(xs, keys, sidx, taus, counters, held, i, x, backward, r, k, count)
-        count = _release(xs, keys, sidx, taus, counters, held, x, backward, r, k, count)
+        count = _solve_unordered(tree, scratch, first, n, x, backward, r, k, lb, 0.0, count)
     else:
         lo = 0.0
         for rnd in range(GUESS_ROUNDS):
@@ -689,15 +680,28 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
             lo = cut
             cut *= 2.0
         else:
-            # Still short of the k-th best: the nodes left out, unordered.
-            held = -1
-            for i in range(first, n):
-                if not lb[i] < lo and not (count == k and lb[i] * LB_SLACK >= keys[k - 1]):
-                    held, count = _offer(xs, keys, sidx, taus, counters, held, i, x, backward, r, k, count)
-            count = _release(xs, keys, sidx, taus, counters, held, x, backward, r, k, count)
+            # Still short of the k-th best: the nodes left out.
+            count = _solve_unordered(tree, scratch, first, n, x, backward, r, k, lb, lo, count)
     if count == k:
         guess[g] = keys[k - 1]
     return count
+
+
+@njit(refcounts=False)
+def _solve_unordered(tree, scratch, first, n, x, backward, r, k, lb, lo, count):
+    """:func:`nearest` without buckets: every node in slots ``first .. n - 1`` whose bound
+    is at least ``lo`` (0: all of them) and below the current ``k``-th best, in slot
+    order, into the scratch lists; returns the count."""
+    xs = tree.xs
+    counters = tree.counters
+    keys = scratch.keys
+    sidx = scratch.idx
+    taus = scratch.taus
+    held = -1
+    for i in range(first, n):
+        if not lb[i] < lo and not (count == k and lb[i] * LB_SLACK >= keys[k - 1]):
+            held, count = _offer(xs, keys, sidx, taus, counters, held, i, x, backward, r, k, count)
+    return _release(xs, keys, sidx, taus, counters, held, x, backward, r, k, count)
 
 
 @njit(inline="always", refcounts=False)
