@@ -3,6 +3,7 @@
 import json
 
 from kinoplan.experiments import bench_planner
+from kinoplan.experiments.bench import machine
 
 
 def test_quick_benchmark_writes_figures_and_json(tmp_path, warm_planner, capsys):
@@ -23,6 +24,8 @@ def test_quick_benchmark_writes_figures_and_json(tmp_path, warm_planner, capsys)
     assert query["linear_check"] == query["index_check"] > 0
     assert query["bound_pass_ns_per_node"] > 0 and query["bound_pass_single_ns_per_node"] > 0
     assert "nodes" in capsys.readouterr().out
+    # What the timings were taken on goes with them.
+    assert saved["machine"]["cpu"] == machine()["cpu"] and saved["machine"]["numba"] == machine()["numba"]
 
 
 def test_scenario_is_seeded():

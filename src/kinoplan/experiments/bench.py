@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+import platform
 import time
 from pathlib import Path
 from typing import Any
@@ -12,7 +14,55 @@ import numpy as np
 from ..dynamics.double_integrator import DoubleIntegrator
 from ..online.orca import orca_available
 
-__all__ = ["bench_steering", "run"]
+__all__ = ["bench_steering", "machine", "run"]
+
+#: Vector instruction sets worth naming beside a timing: the bound pass and the edge
+#: check run as wide as these allow, so the same code is 2-3 times faster on one
+#: processor than on another of similar clock.
+_SIMD_FLAGS = ("sse4_2", "avx", "avx2", "fma", "avx512f", "asimd", "sve")
+
+
+def machine(cpuinfo: str | None = None) -> dict:
+    """What the timings of a benchmark were taken on: processor model, logical cores,
+    vector instruction sets, and the versions of Python, numpy and Numba.
+
+    ``cpuinfo`` is the text of ``/proc/cpuinfo`` (read where it exists; elsewhere the
+    processor is what :mod:`platform` reports and no instruction sets are listed)."""
+    import numba
+
+    if cpuinfo is None:
+        try:
+            cpuinfo = Path("/proc/cpuinfo").read_text()
+        except OSError:
+            cpuinfo = ""
+    fields: dict[str, str] = {}
+    for line in cpuinfo.splitlines():
+        key, sep, value = line.partition(":")
+        key = key.strip().lower()
+        if sep and key not in fields:
+            fields[key] = value.strip()
+    flags = set((fields.get("flags") or fields.get("features") or "").split())
+    return {
+        "cpu": fields.get("model name") or platform.processor() or platform.machine(),
+        "cpu_family": fields.get("cpu family"),
+        "cpu_mhz": float(fields["cpu mhz"]) if "cpu mhz" in fields else None,
+        "arch": platform.machine(),
+        "logical_cores": os.cpu_count(),
+        "simd": [f for f in _SIMD_FLAGS if f in flags],
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+    }
+
+
+def describe_machine(info: dict) -> str:
+    """One line for the top of a benchmark's output."""
+    mhz = f" at {info['cpu_mhz']:.0f} MHz" if info.get("cpu_mhz") else ""
+    simd = " ".join(info["simd"]) or "none listed"
+    return (
+        f"machine: {info['cpu']}{mhz} ({info['arch']}, {info['logical_cores']} logical cores; vector: {simd}); "
+        f"Python {info['python']}, numpy {info['numpy']}, Numba {info['numba']}"
+    )
 
 
 def bench_steering(out: Path, *, pairs: int = 100_000, repeats: int = 7) -> dict:
@@ -53,7 +103,8 @@ def run(
     sim: str = "kinematic",
 ) -> dict:
     out = Path(out_dir)
-    results: dict[str, Any] = {}
+    results: dict[str, Any] = {"machine": machine()}
+    print(describe_machine(results["machine"]))
     if suite in ("all", "steering"):
         results["steering"] = bench_steering(out, pairs=20_000 if quick else 100_000)
     if suite in ("all", "world"):

@@ -34,6 +34,7 @@ import numpy as np
 
 import kinoplan as kp
 from kinoplan._jit import njit
+from kinoplan.experiments.bench import machine
 from kinoplan.planning import _kernels as K
 from kinoplan.planning import rrt_star
 from kinoplan.trajectory import hermite_coeffs
@@ -375,6 +376,7 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
         }
 
     data: dict[str, Any] = {
+        "machine": machine(),  # the same code runs 2-3 times faster on some processors than on others
         "scenario": {
             "start": START.tolist(),
             "goal": GOAL.tolist(),
