@@ -42,7 +42,8 @@ def test_an_arm_cpuinfo_lists_its_features_and_no_model_falls_back_to_platform()
     assert "MHz" not in describe_machine(info)
 
 
-def test_without_cpuinfo_the_record_is_still_complete():
+def test_without_cpuinfo_or_with_an_unreadable_clock_the_record_is_still_complete():
     info = machine("")
     assert info["simd"] == [] and "none listed" in describe_machine(info)
     assert {"python", "numpy", "numba", "arch"} <= set(info)
+    assert machine("model name\t: X\ncpu MHz\t\t: unknown\n")["cpu_mhz"] is None

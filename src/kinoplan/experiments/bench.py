@@ -14,10 +14,10 @@ import numpy as np
 from ..dynamics.double_integrator import DoubleIntegrator
 from ..online.orca import orca_available
 
-__all__ = ["bench_steering", "machine", "run"]
+__all__ = ["bench_steering", "describe_machine", "machine", "run"]
 
 #: Vector instruction sets worth naming beside a timing: the bound pass and the edge
-#: check run as wide as these allow, so the same code is 2-3 times faster on one
+#: check run as wide as these allow, so the same code can be 2-4 times faster on one
 #: processor than on another of similar clock.
 _SIMD_FLAGS = ("sse4_2", "avx", "avx2", "fma", "avx512f", "asimd", "sve")
 
@@ -42,10 +42,14 @@ def machine(cpuinfo: str | None = None) -> dict:
         if sep and key not in fields:
             fields[key] = value.strip()
     flags = set((fields.get("flags") or fields.get("features") or "").split())
+    try:
+        mhz: float | None = float(fields["cpu mhz"])
+    except (KeyError, ValueError):
+        mhz = None
     return {
         "cpu": fields.get("model name") or platform.processor() or platform.machine(),
         "cpu_family": fields.get("cpu family"),
-        "cpu_mhz": float(fields["cpu mhz"]) if "cpu mhz" in fields else None,
+        "cpu_mhz": mhz,
         "arch": platform.machine(),
         "logical_cores": os.cpu_count(),
         "simd": [f for f in _SIMD_FLAGS if f in flags],

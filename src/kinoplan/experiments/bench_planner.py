@@ -376,7 +376,7 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
         }
 
     data: dict[str, Any] = {
-        "machine": machine(),  # the same code runs 2-3 times faster on some processors than on others
+        "machine": machine(),  # the same code runs 2-4 times faster on some processors than on others
         "scenario": {
             "start": START.tolist(),
             "goal": GOAL.tolist(),
