@@ -37,8 +37,8 @@ class OmniKinematics:
     >>> s = kin.rim_speeds([1.0, 0.0, 0.0])      # 1 m/s forward (+x of the body)
     >>> np.round(s, 4).tolist()
     [-1.0, 0.5, 0.5]
-    >>> np.round(kin.twist(s), 12).tolist()
-    [1.0, 0.0, 0.0]
+    >>> bool(np.allclose(kin.twist(s), [1.0, 0.0, 0.0], rtol=0.0, atol=1e-12))  # back (a zero may come signed)
+    True
     """
 
     __slots__ = ("angles", "jacobian", "max_rim_speed", "pseudo_inverse", "wheel_radius")
