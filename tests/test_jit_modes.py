@@ -5,19 +5,8 @@ import subprocess
 import sys
 import time
 
-PROBE = (
-    "import kinoplan as kp; from kinoplan import _jit; "
-    "r = kp.plan(kp.World(), [-2.0, 0.0, 0.0, 0.0], [2.0, 1.0, 0.0, 0.0], rng=0); "
-    "print(_jit.JIT_ENABLED, _jit.COLD_CACHE, r.status.name)"
-)
-
-
-def _probe(cache, **env):
-    full = {k: v for k, v in os.environ.items() if not k.startswith(("KINOPLAN_", "NUMBA_DISABLE"))}
-    full.update(NUMBA_CACHE_DIR=str(cache), **env)
-    out = subprocess.run([sys.executable, "-c", PROBE], env=full, capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr
-    return out.stdout.split()
+from jit_probe import finish_probe, start_probe
+from jit_probe import probe as _probe
 
 
 def test_auto_mode_plans_as_python_on_a_cold_cache_without_background_work(tmp_path):
@@ -31,15 +20,19 @@ def test_disable_and_force(tmp_path):
     assert _probe(tmp_path, KINOPLAN_JIT="1")[:2] == ["True", "False"]
 
 
-def test_background_warmup_makes_the_next_process_compiled(tmp_path):
-    assert _probe(tmp_path) == ["False", "True", "SOLVED"]  # cold: starts the background compile
+def test_background_warmup_makes_the_next_process_compiled(tmp_path, early_cold_probe):
+    """A cold process plans as Python and starts the compile in the background (niced);
+    the next process is compiled. In a whole run the first probe starts with the session
+    (tests/conftest.py), so the ~1.5 min compile runs beside the other tests."""
+    folder, proc = early_cold_probe or (tmp_path, start_probe(tmp_path))
+    assert finish_probe(proc) == ["False", "True", "SOLVED"]  # cold: starts the background compile
     deadline = time.time() + 240
-    while time.time() < deadline and not any(p.name.startswith("kinoplan-jit-warm-") for p in tmp_path.iterdir()):
+    while time.time() < deadline and not any(p.name.startswith("kinoplan-jit-warm-") for p in folder.iterdir()):
         time.sleep(1.0)
-    names = [p.name for p in tmp_path.iterdir()]
+    names = [p.name for p in folder.iterdir()]
     assert any(n.startswith("kinoplan-jit-warm-") for n in names), names
     assert not any(n.startswith("kinoplan-jit-warming-") for n in names)
-    assert _probe(tmp_path) == ["True", "False", "SOLVED"]
+    assert _probe(folder) == ["True", "False", "SOLVED"]
 
 
 def test_flushed_caches_compile_a_function_whose_callee_changed(tmp_path):
@@ -136,3 +129,33 @@ def test_the_planner_loop_and_the_kernels_it_shares_compile_without_refcounts():
         "kinoplan.world.collision.edges_first_contact",
         "kinoplan.dynamics.limits.fit_durations",
     }
+
+
+def test_the_background_compile_is_started_niced_and_named_in_its_lock(monkeypatch, tmp_path):
+    from kinoplan import _jit
+
+    started = []
+
+    class FakeProcess:
+        pid = 4242
+
+        def __init__(self, args, **kwargs):
+            started.append(args)
+
+    monkeypatch.setattr(_jit, "COLD_CACHE", True)
+    monkeypatch.setattr(_jit, "_warming_started", False)
+    monkeypatch.delenv("KINOPLAN_NO_BACKGROUND_WARMUP", raising=False)
+    monkeypatch.setattr(_jit, "marker_path", lambda kind="warm": tmp_path / f"kinoplan-jit-{kind}")
+    monkeypatch.setattr(_jit.subprocess, "Popen", FakeProcess)
+    _jit.ensure_warming()
+    _jit.ensure_warming()  # once per process
+    assert started == [[sys.executable, "-m", "kinoplan.warmup", "--background"]]
+    assert (tmp_path / "kinoplan-jit-warming").read_text() == "4242"  # the compiling process
+
+
+def test_lower_priority_makes_the_process_nicer():
+    code = (
+        "import os; from kinoplan.warmup import lower_priority; n = os.nice(0); print(lower_priority(), os.nice(0) - n)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
+    assert out.stdout.split() == ["True", "10"]

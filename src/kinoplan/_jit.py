@@ -192,11 +192,12 @@ def ensure_warming() -> None:
         return  # another process is compiling already
     lock.write_text(str(os.getpid()))
     env = dict(os.environ, KINOPLAN_JIT="1")
-    subprocess.Popen(
-        [sys.executable, "-m", "kinoplan.warmup"],
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "kinoplan.warmup", "--background"],
         env=env,
         stdin=subprocess.DEVNULL,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         start_new_session=True,
     )
+    lock.write_text(str(proc.pid))  # the compiling process, for whoever must wait for it or stop it

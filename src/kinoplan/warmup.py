@@ -2,7 +2,8 @@
 
 Started automatically in the background the first time a process finds the cache cold
 (see :mod:`kinoplan._jit`); run it by hand after installing to have compiled speed from
-the very first plan. Takes ~30 s once; afterwards every process loads the compiled code
+the very first plan. Takes ~30-100 s once, by processor (the background compile runs at a
+lower priority, :data:`BACKGROUND_NICENESS`); afterwards every process loads the compiled code
 from disk in well under a second.
 """
 
@@ -10,10 +11,11 @@ from __future__ import annotations
 
 import importlib
 import os
+import sys
 import time
 from pathlib import Path
 
-__all__ = ["warmup"]
+__all__ = ["BACKGROUND_NICENESS", "lower_priority", "warmup"]
 
 
 def _kernel_modules() -> list:
@@ -62,5 +64,22 @@ def warmup() -> float:
     return time.perf_counter() - tick
 
 
+#: Niceness the background compile (``python -m kinoplan.warmup --background``, started by
+#: :func:`kinoplan._jit.ensure_warming` on a cold cache) adds to itself: it is work for
+#: later, and must not take a core from the loops that drive the robot now.
+BACKGROUND_NICENESS = 10
+
+
+def lower_priority(increment: int = BACKGROUND_NICENESS) -> bool:
+    """Make this process nicer by ``increment`` where the system allows it; returns whether it did."""
+    try:
+        os.nice(increment)
+    except (AttributeError, OSError):  # no os.nice (Windows), or not permitted
+        return False
+    return True
+
+
 if __name__ == "__main__":
+    if "--background" in sys.argv[1:]:
+        lower_priority()
     print(f"kinoplan kernels compiled and cached in {warmup():.1f} s")

@@ -1,0 +1,34 @@
+"""A fresh interpreter that plans once with its own Numba cache, for the JIT-mode tests
+(tests/test_jit_modes.py) and the session's early start of the background-compile test
+(tests/conftest.py)."""
+
+import os
+import subprocess
+import sys
+
+PROBE = (
+    "import kinoplan as kp; from kinoplan import _jit; "
+    "r = kp.plan(kp.World(), [-2.0, 0.0, 0.0, 0.0], [2.0, 1.0, 0.0, 0.0], rng=0); "
+    "print(_jit.JIT_ENABLED, _jit.COLD_CACHE, r.status.name)"
+)
+
+
+def start_probe(cache, **env) -> subprocess.Popen:
+    """Start the probe with ``cache`` as its Numba cache (and marker folder), the
+    session's kinoplan settings removed and ``env`` added."""
+    full = {k: v for k, v in os.environ.items() if not k.startswith(("KINOPLAN_", "NUMBA_DISABLE"))}
+    full.update(NUMBA_CACHE_DIR=str(cache), **env)
+    return subprocess.Popen(
+        [sys.executable, "-c", PROBE], env=full, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+
+
+def finish_probe(proc: subprocess.Popen) -> list:
+    """The probe's printed words: JIT enabled, cache cold, plan status."""
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    return out.split()
+
+
+def probe(cache, **env) -> list:
+    return finish_probe(start_probe(cache, **env))
