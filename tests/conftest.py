@@ -5,8 +5,6 @@ plain-Python path set KINOPLAN_DISABLE_JIT=1 themselves."""
 import os
 import shutil
 import signal
-import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
@@ -37,15 +35,6 @@ _BACKGROUND_TEST = "test_jit_modes.py::test_background_warmup_makes_the_next_pro
 _EARLY_PROBE = pytest.StashKey[tuple]()
 
 
-# On a cold cache (a fresh clone) a large run also compiles the kernels for itself in a
-# second process from the start, while tests/dynamics (first in the order, and with
-# little use of the big kernels) runs; the first test elsewhere waits for that compile
-# instead of doing it again in this process.
-_SESSION_WARMUP = pytest.StashKey[subprocess.Popen]()
-_WARMUP_FROM_ITEMS = 50
-_KERNEL_FREE = ("tests/dynamics/",)
-
-
 def pytest_collection_finish(session):
     items = session.items
     if len(items) > 1 and any(item.nodeid.endswith(_BACKGROUND_TEST) for item in items):
@@ -53,32 +42,9 @@ def pytest_collection_finish(session):
 
         folder = Path(tempfile.mkdtemp(prefix="kinoplan-cold-cache-"))
         session.config.stash[_EARLY_PROBE] = (folder, start_probe(folder))
-    if len(items) >= _WARMUP_FROM_ITEMS:
-        from kinoplan import _jit
-
-        marker = _jit.marker_path("warm")
-        if _jit.JIT_ENABLED and (marker is None or not marker.exists()):
-            session.config.stash[_SESSION_WARMUP] = subprocess.Popen(
-                [sys.executable, "-m", "kinoplan.warmup"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
-            )
-
-
-@pytest.fixture(autouse=True)
-def _kernels_compiled_once(request):
-    """Wait for the session's own compile (above) before the first test that needs it."""
-    warmup = request.config.stash.get(_SESSION_WARMUP, None)
-    if warmup is not None and warmup.poll() is None and not request.node.nodeid.startswith(_KERNEL_FREE):
-        try:
-            warmup.wait(timeout=900)
-        except subprocess.TimeoutExpired:
-            warmup.kill()  # then the tests compile what they need themselves, as without it
 
 
 def pytest_sessionfinish(session):
-    warmup = session.config.stash.get(_SESSION_WARMUP, None)
-    if warmup is not None and warmup.poll() is None:
-        warmup.kill()
-        warmup.wait()
     early = session.config.stash.get(_EARLY_PROBE, None)
     if early is None:
         return
