@@ -54,7 +54,9 @@ def pytest_sessionfinish(session):
         proc.wait()
     for lock in folder.glob("kinoplan-jit-warming-*"):  # the compile, if still running: its pid
         try:
-            os.kill(int(lock.read_text()), signal.SIGTERM)
+            pid = int(lock.read_text())
+            if b"kinoplan.warmup" in Path(f"/proc/{pid}/cmdline").read_bytes():  # not a reused pid
+                os.kill(pid, signal.SIGTERM)
         except (ValueError, OSError):
             pass
     shutil.rmtree(folder, ignore_errors=True)
