@@ -5,19 +5,18 @@ import subprocess
 import sys
 import time
 
-from jit_probe import finish_probe, start_probe
-from jit_probe import probe as _probe
+from jit_probe import finish_probe, probe, start_probe
 
 
 def test_auto_mode_plans_as_python_on_a_cold_cache_without_background_work(tmp_path):
-    assert _probe(tmp_path, KINOPLAN_NO_BACKGROUND_WARMUP="1") == ["False", "True", "SOLVED"]
+    assert probe(tmp_path, KINOPLAN_NO_BACKGROUND_WARMUP="1") == ["False", "True", "SOLVED"]
     assert not any(p.name.startswith("kinoplan-jit-") for p in tmp_path.iterdir())
 
 
 def test_disable_and_force(tmp_path):
-    assert _probe(tmp_path, KINOPLAN_DISABLE_JIT="1")[:2] == ["False", "False"]
-    assert _probe(tmp_path, KINOPLAN_JIT="0")[:2] == ["False", "False"]
-    assert _probe(tmp_path, KINOPLAN_JIT="1")[:2] == ["True", "False"]
+    assert probe(tmp_path, KINOPLAN_DISABLE_JIT="1")[:2] == ["False", "False"]
+    assert probe(tmp_path, KINOPLAN_JIT="0")[:2] == ["False", "False"]
+    assert probe(tmp_path, KINOPLAN_JIT="1")[:2] == ["True", "False"]
 
 
 def test_background_warmup_makes_the_next_process_compiled(tmp_path, early_cold_probe):
@@ -32,7 +31,7 @@ def test_background_warmup_makes_the_next_process_compiled(tmp_path, early_cold_
     names = [p.name for p in folder.iterdir()]
     assert any(n.startswith("kinoplan-jit-warm-") for n in names), names
     assert not any(n.startswith("kinoplan-jit-warming-") for n in names)
-    assert _probe(folder) == ["True", "False", "SOLVED"]
+    assert probe(folder) == ["True", "False", "SOLVED"]
 
 
 def test_flushed_caches_compile_a_function_whose_callee_changed(tmp_path):

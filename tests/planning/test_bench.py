@@ -25,7 +25,8 @@ def test_quick_benchmark_writes_figures_and_json(tmp_path, warm_planner, capsys)
     assert query["bound_pass_ns_per_node"] > 0 and query["bound_pass_single_ns_per_node"] > 0
     assert "nodes" in capsys.readouterr().out
     # What the timings were taken on goes with them.
-    assert saved["machine"]["cpu"] == machine()["cpu"] and saved["machine"]["numba"] == machine()["numba"]
+    here = machine()
+    assert saved["machine"]["cpu"] == here["cpu"] and saved["machine"]["numba"] == here["numba"]
 
 
 def test_scenario_is_seeded():

@@ -28,6 +28,7 @@ def machine(cpuinfo: str | None = None) -> dict:
 
     ``cpuinfo`` is the text of ``/proc/cpuinfo`` (read where it exists; elsewhere the
     processor is what :mod:`platform` reports and no instruction sets are listed)."""
+    # Lazy import: a bench of the plain-Python path (KINOPLAN_JIT=0) never loads Numba otherwise.
     import numba
 
     if cpuinfo is None:
