@@ -13,13 +13,17 @@ PROBE = (
 )
 
 
-def start_probe(cache, **env) -> subprocess.Popen:
-    """Start the probe with ``cache`` as its Numba cache (and marker folder), the
-    session's kinoplan settings removed and ``env`` added."""
+#: The mode alone: import kinoplan (the mode is set then) and plan nothing, so nothing compiles.
+FLAGS = "from kinoplan import _jit; print(_jit.JIT_ENABLED, _jit.COLD_CACHE)"
+
+
+def start_probe(cache, code=PROBE, **env) -> subprocess.Popen:
+    """Start the probe (or ``code``) with ``cache`` as its Numba cache (and marker
+    folder), the session's kinoplan settings removed and ``env`` added."""
     full = {k: v for k, v in os.environ.items() if not k.startswith(("KINOPLAN_", "NUMBA_DISABLE"))}
     full.update(NUMBA_CACHE_DIR=str(cache), **env)
     return subprocess.Popen(
-        [sys.executable, "-c", PROBE], env=full, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        [sys.executable, "-c", code], env=full, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
 
 
@@ -30,5 +34,5 @@ def finish_probe(proc: subprocess.Popen) -> list:
     return out.split()
 
 
-def probe(cache, **env) -> list:
-    return finish_probe(start_probe(cache, **env))
+def probe(cache, code=PROBE, **env) -> list:
+    return finish_probe(start_probe(cache, code, **env))

@@ -5,7 +5,7 @@ import subprocess
 import sys
 import time
 
-from jit_probe import finish_probe, probe, start_probe
+from jit_probe import FLAGS, finish_probe, probe, start_probe
 
 
 def test_auto_mode_plans_as_python_on_a_cold_cache_without_background_work(tmp_path):
@@ -16,7 +16,10 @@ def test_auto_mode_plans_as_python_on_a_cold_cache_without_background_work(tmp_p
 def test_disable_and_force(tmp_path):
     assert probe(tmp_path, KINOPLAN_DISABLE_JIT="1")[:2] == ["False", "False"]
     assert probe(tmp_path, KINOPLAN_JIT="0")[:2] == ["False", "False"]
-    assert probe(tmp_path, KINOPLAN_JIT="1")[:2] == ["True", "False"]
+    # Forced on a cold cache, the kernels compile when first called. That compile is the
+    # one test_background_warmup_makes_the_next_process_compiled waits for (the background
+    # compile forces the mode), so here only the mode is read.
+    assert probe(tmp_path, FLAGS, KINOPLAN_JIT="1") == ["True", "False"]
 
 
 def test_background_warmup_makes_the_next_process_compiled(tmp_path, early_cold_probe):

@@ -31,21 +31,21 @@ def test_paper_translational_table(r, tau, umax):
     np.testing.assert_allclose(traj.start, PAPER_START, atol=1e-12)
 
 
+_TAU_GRID = np.geomspace(1e-4, 400.0, 40001)
+
+
 def _dense_oracle(x0, x1, r):
-    """Global minimum of c(tau) by a dense log grid, then golden-section refinement."""
-    taus = np.geomspace(1e-4, 400.0, 40001)
-    c = cost_at(x0[None], x1[None], taus, r)
-    k = int(np.argmin(c))
-    lo, hi = taus[max(k - 1, 0)], taus[min(k + 1, taus.size - 1)]
-    g = (math.sqrt(5) - 1) / 2
-    for _ in range(80):
-        a, b = hi - g * (hi - lo), lo + g * (hi - lo)
-        if cost_at(x0, x1, a, r) < cost_at(x0, x1, b, r):
-            hi = b
-        else:
-            lo = a
-    t = 0.5 * (lo + hi)
-    return t, float(cost_at(x0, x1, t, r))
+    """Global minimum of c(tau) by a dense log grid, then three zooms: each a grid of
+    2001 durations over the two cells around the previous grid's minimum (the bracket
+    shrinks 1000-fold per zoom, to ~1e-12 of tau in all; a grid, unlike a golden-section
+    search, needs c to be unimodal in none of them)."""
+    taus = _TAU_GRID
+    for zoom in range(4):
+        c = cost_at(x0[None], x1[None], taus, r)
+        k = int(np.argmin(c))
+        if zoom == 3:
+            return float(taus[k]), float(c[k])
+        taus = np.linspace(taus[max(k - 1, 0)], taus[min(k + 1, taus.size - 1)], 2001)
 
 
 # A discrete {-1, 0, 1} mix next to continuous values hits ties, zeros and symmetric cases.

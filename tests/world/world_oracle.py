@@ -52,7 +52,9 @@ def margins(world: kp.World, c: np.ndarray, t_start: float, t: np.ndarray) -> np
         rho = np.array([ob.radius for ob in circles]).reshape((-1,) + (1,) * t.ndim)
         g = np.array([ob.radius_growth for ob in circles]).reshape(rho.shape)
         cap = np.array([ob.growth_limit for ob in circles]).reshape(rho.shape)
-        gap = np.sqrt(np.sum((p - p0 - v * t[..., None]) ** 2, axis=-1))
+        gap = np.hypot(
+            p[..., 0] - p0[..., 0] - v[..., 0] * t, p[..., 1] - p0[..., 1] - v[..., 1] * t
+        )  # (the components apart: a third of the work on (C, ..., 2) arrays)
         rows.append(gap - rho - np.minimum(g * np.maximum(t, 0.0), cap) - world.robot_radius)
     for ob in world.obstacles:
         if not isinstance(ob, kp.MovingCircle):
@@ -99,16 +101,27 @@ def oracle_first_contact(world: kp.World, c, t_start: float, duration: float, n:
         ks, idx = np.nonzero(inner)
         idx = idx + 1
         if ks.size:
+            # Golden section on every minimum at once: the inner points x1 < x2 split
+            # [lo, hi] in the golden ratio, so after each step one of them is the next
+            # step's other inner point and only one new margin per minimum is needed.
             lo = t[idx - 1].copy()
             hi = t[idx + 1].copy()
+            x1 = hi - _GOLD * (hi - lo)
+            x2 = lo + _GOLD * (hi - lo)
+            f1 = _item_margins(world, c, t_start, ks, x1)
+            f2 = _item_margins(world, c, t_start, ks, x2)
             for _ in range(40):
-                x1 = hi - _GOLD * (hi - lo)
-                x2 = lo + _GOLD * (hi - lo)
-                f1 = _item_margins(world, c, t_start, ks, x1)
-                f2 = _item_margins(world, c, t_start, ks, x2)
-                left = f1 < f2
+                left = f1 < f2  # the minimum is in [lo, x2]: x1 becomes the upper inner point
                 hi = np.where(left, x2, hi)
                 lo = np.where(left, lo, x1)
+                new = np.where(left, hi - _GOLD * (hi - lo), lo + _GOLD * (hi - lo))
+                f_new = _item_margins(world, c, t_start, ks, new)
+                x1, x2, f1, f2 = (
+                    np.where(left, new, x2),
+                    np.where(left, x1, new),
+                    np.where(left, f_new, f2),
+                    np.where(left, f1, f_new),
+                )
             tm = 0.5 * (lo + hi)
             fm = _item_margins(world, c, t_start, ks, tm)
             for tt, ff in zip(tm, fm):
