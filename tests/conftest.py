@@ -11,6 +11,9 @@ from pathlib import Path
 
 import pytest
 
+from jit_probe import start_probe
+from session_cache import adopt_numba_cache, compile_pid, own_cache_is_cold
+
 os.environ["KINOPLAN_JIT"] = "1"
 os.environ.setdefault("KINOPLAN_NO_BACKGROUND_WARMUP", "1")
 
@@ -39,8 +42,6 @@ _EARLY_PROBE = pytest.StashKey[tuple]()
 def pytest_collection_finish(session):
     items = session.items
     if len(items) > 1 and any(item.nodeid.endswith(_BACKGROUND_TEST) for item in items):
-        from jit_probe import start_probe
-
         folder = Path(tempfile.mkdtemp(prefix="kinoplan-cold-cache-"))
         session.config.stash[_EARLY_PROBE] = (folder, start_probe(folder))
 
@@ -59,72 +60,15 @@ def pytest_runtest_setup(item):
         return
     item.config.stash[_ADOPTED] = True
     folder, proc = early
-    if not _own_cache_is_cold():
+    if not own_cache_is_cold():
         return
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline and not any(folder.glob("kinoplan-jit-warm-*")):
-        if proc.poll() is not None and not _compile_running(folder):
+        if proc.poll() is not None and compile_pid(folder) is None:
             return  # no compile to wait for (it failed, or never started)
         time.sleep(0.5)
     if any(folder.glob("kinoplan-jit-warm-*")):
         adopt_numba_cache(folder)
-
-
-def _package_dir() -> Path:
-    import kinoplan
-
-    return Path(os.path.abspath(kinoplan.__file__)).parent  # (as Numba names the sources)
-
-
-def _own_cache_dir(source_dir: Path) -> Path:
-    """Where this process's Numba keeps the cache of the sources in ``source_dir``."""
-    from numba.core.caching import _CacheLocator
-
-    own = os.environ.get("NUMBA_CACHE_DIR")
-    if own:
-        return Path(own) / _CacheLocator.get_suitable_cache_subpath(str(source_dir / "any.py"))
-    return source_dir / "__pycache__"
-
-
-def _own_cache_is_cold() -> bool:
-    """No compiled planner loop in this process's cache yet."""
-    return not any(_own_cache_dir(_package_dir() / "planning").glob("_kernels.grow-*.nbi"))
-
-
-def _compile_running(folder: Path) -> bool:
-    for lock in folder.glob("kinoplan-jit-warming-*"):
-        try:
-            pid = int(lock.read_text())
-            return b"kinoplan.warmup" in Path(f"/proc/{pid}/cmdline").read_bytes()
-        except (ValueError, OSError):
-            return False
-    return False
-
-
-def adopt_numba_cache(folder: Path) -> int:
-    """Copy the Numba cache of kinoplan's sources from ``folder`` (a ``NUMBA_CACHE_DIR``)
-    into this process's cache, function by function where it has no index yet: the data
-    files first, the index last, each through a temporary name. Returns how many."""
-    from numba.core.caching import _CacheLocator
-
-    copied = 0
-    for source_dir in {p.parent for p in _package_dir().rglob("*.py")}:
-        src = folder / _CacheLocator.get_suitable_cache_subpath(str(source_dir / "any.py"))
-        if not src.is_dir():
-            continue
-        dst = _own_cache_dir(source_dir)
-        dst.mkdir(parents=True, exist_ok=True)
-        for index in src.glob("*.nbi"):
-            stem = index.name[: -len("nbi")]  # "<module>.<function>-<line>.py311."
-            data = list(src.glob(f"{stem}*.nbc"))
-            if (dst / index.name).exists() or any((dst / d.name).exists() for d in data):
-                continue
-            for path in [*data, index]:
-                tmp = dst / f".{path.name}.adopting"
-                shutil.copyfile(path, tmp)
-                os.replace(tmp, dst / path.name)
-            copied += 1
-    return copied
 
 
 def pytest_sessionfinish(session):
@@ -135,12 +79,11 @@ def pytest_sessionfinish(session):
     if proc.poll() is None:
         proc.kill()
         proc.wait()
-    for lock in folder.glob("kinoplan-jit-warming-*"):  # the compile, if still running: its pid
+    pid = compile_pid(folder)  # the compile, if still running
+    if pid is not None:
         try:
-            pid = int(lock.read_text())
-            if b"kinoplan.warmup" in Path(f"/proc/{pid}/cmdline").read_bytes():  # not a reused pid
-                os.kill(pid, signal.SIGTERM)
-        except (ValueError, OSError):
+            os.kill(pid, signal.SIGTERM)
+        except OSError:
             pass
     shutil.rmtree(folder, ignore_errors=True)
 
