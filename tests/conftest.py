@@ -2,9 +2,11 @@
 process run them as plain Python, see kinoplan._jit). Subprocess tests that want the
 plain-Python path set KINOPLAN_DISABLE_JIT=1 themselves."""
 
+import importlib.util
 import os
 import shutil
 import signal
+import subprocess
 import tempfile
 import time
 from pathlib import Path
@@ -12,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from jit_probe import start_probe
+from mypy_check import start_mypy
 from session_cache import adopt_numba_cache, compile_pid, own_cache_is_cold
 
 os.environ["KINOPLAN_JIT"] = "1"
@@ -51,15 +54,32 @@ def pytest_collection_finish(session):
 # kernels are small) the session waits for that compile to finish, if it is still running,
 # and copies its Numba cache files into its own where it has none yet. (A file it lacks
 # after all is compiled as usual.)
+#
+# From then on the other core is mostly idle, so the type check (~30 s from a fresh clone)
+# starts there, niced, and tests/test_typing.py collects its verdict.
 _ADOPTED = pytest.StashKey[bool]()
+_MYPY_TEST = "test_typing.py::test_mypy_passes"
+_EARLY_MYPY = pytest.StashKey[subprocess.Popen]()
 
 
 def pytest_runtest_setup(item):
-    early = item.config.stash.get(_EARLY_PROBE, None)
-    if early is None or item.config.stash.get(_ADOPTED, False) or item.path.parent.name == "dynamics":
+    config = item.config
+    if config.stash.get(_ADOPTED, False) or item.path.parent.name == "dynamics":
         return
-    item.config.stash[_ADOPTED] = True
-    folder, proc = early
+    config.stash[_ADOPTED] = True
+    early = config.stash.get(_EARLY_PROBE, None)
+    if early is not None:
+        _adopt_the_background_compile(*early)
+    items = item.session.items
+    if len(items) > 1 and any(i.nodeid.endswith(_MYPY_TEST) for i in items) and _mypy_installed():
+        config.stash[_EARLY_MYPY] = start_mypy(niceness=10)
+
+
+def _mypy_installed() -> bool:
+    return importlib.util.find_spec("mypy") is not None
+
+
+def _adopt_the_background_compile(folder: Path, proc: subprocess.Popen) -> None:
     if not own_cache_is_cold():
         return
     deadline = time.monotonic() + 300
@@ -72,6 +92,10 @@ def pytest_runtest_setup(item):
 
 
 def pytest_sessionfinish(session):
+    mypy = session.config.stash.get(_EARLY_MYPY, None)
+    if mypy is not None and mypy.poll() is None:
+        mypy.kill()
+        mypy.wait()
     early = session.config.stash.get(_EARLY_PROBE, None)
     if early is None:
         return
@@ -86,6 +110,12 @@ def pytest_sessionfinish(session):
         except OSError:
             pass
     shutil.rmtree(folder, ignore_errors=True)
+
+
+@pytest.fixture
+def early_mypy(request):
+    """The type check started by the session (:func:`mypy_check.start_mypy`), or None."""
+    return request.config.stash.get(_EARLY_MYPY, None)
 
 
 @pytest.fixture

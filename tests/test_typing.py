@@ -2,11 +2,11 @@
 exceptions are configured in pyproject.toml, ``[tool.mypy]``)."""
 
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+
+from mypy_check import finish_mypy, start_mypy
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -16,15 +16,10 @@ else:
     pytest.importorskip("mypy", reason="mypy is not installed (pip install -e '.[test]')")
 
 
-def test_mypy_passes():
-    run = subprocess.run(
-        [sys.executable, "-m", "mypy", "--no-error-summary", "--cache-dir", str(ROOT / ".mypy_cache")],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert run.returncode == 0, run.stdout + run.stderr
+def test_mypy_passes(early_mypy):
+    """(In a whole run the check started with the session, niced: tests/conftest.py.)"""
+    code, out = finish_mypy(early_mypy or start_mypy())
+    assert code == 0, out
 
 
 def test_the_package_ships_its_types():
