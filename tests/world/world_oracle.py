@@ -16,8 +16,10 @@ import numpy as np
 import kinoplan as kp
 from kinoplan.trajectory import hermite_coeffs
 
-#: Grid samples per edge.
-SAMPLES = 20_000
+#: Largest grid spacing [s]: 20 000 samples over the longest random edge (3 s). Shorter
+#: edges get as many samples as keep this spacing, at least MIN_SAMPLES.
+SPACING = 3.0 / 20_000
+MIN_SAMPLES = 2_000
 #: A penetration deeper than this [m] is a contact the kernel must find; shallower ones
 #: are below rounding of the squared-distance polynomial and may go either way.
 DEPTH = 1e-9
@@ -45,13 +47,9 @@ def margins(world: kp.World, c: np.ndarray, t_start: float, t: np.ndarray) -> np
     t = np.asarray(t, dtype=float)
     p = robot_position(c, t_start, t)
     rows = []
-    circles = [ob for ob in world.obstacles if isinstance(ob, kp.MovingCircle)]
-    if circles:
-        p0 = np.array([ob.position for ob in circles]).reshape((-1,) + (1,) * t.ndim + (2,))
-        v = np.array([ob.velocity for ob in circles]).reshape(p0.shape)
-        rho = np.array([ob.radius for ob in circles]).reshape((-1,) + (1,) * t.ndim)
-        g = np.array([ob.radius_growth for ob in circles]).reshape(rho.shape)
-        cap = np.array([ob.growth_limit for ob in circles]).reshape(rho.shape)
+    discs = _discs(world)
+    if discs is not None:
+        p0, v, rho, g, cap = (a.reshape(a.shape[:1] + (1,) * t.ndim + a.shape[1:]) for a in discs)
         gap = np.hypot(
             p[..., 0] - p0[..., 0] - v[..., 0] * t, p[..., 1] - p0[..., 1] - v[..., 1] * t
         )  # (the components apart: a third of the work on (C, ..., 2) arrays)
@@ -68,6 +66,24 @@ def margins(world: kp.World, c: np.ndarray, t_start: float, t: np.ndarray) -> np
     return np.concatenate(rows)
 
 
+_LAST_DISCS: list = [None, None]  # (world, its disc arrays): the oracle asks of one world at a time
+
+
+def _discs(world: kp.World):
+    """The constant-velocity discs' positions, velocities (C, 2), radii, growths and growth
+    limits (C,) of ``world``, or None without any."""
+    if _LAST_DISCS[0] is not world:
+        circles = [ob for ob in world.obstacles if isinstance(ob, kp.MovingCircle)]
+        arrays = None
+        if circles:
+            arrays = tuple(
+                np.array([getattr(ob, name) for ob in circles], dtype=float)
+                for name in ("position", "velocity", "radius", "radius_growth", "growth_limit")
+            )
+        _LAST_DISCS[:] = [world, arrays]
+    return _LAST_DISCS[1]
+
+
 def margin_at(world: kp.World, c: np.ndarray, t_start: float, t: float) -> float:
     """Smallest margin over all constraints at one time [m]."""
     return float(margins(world, c, t_start, np.array([t])).min())
@@ -81,9 +97,12 @@ class OracleResult:
     t_min: float
 
 
-def oracle_first_contact(world: kp.World, c, t_start: float, duration: float, n: int = SAMPLES) -> OracleResult:
-    """Dense-sampling oracle with local refinement of near-contacts."""
+def oracle_first_contact(world: kp.World, c, t_start: float, duration: float, n: int | None = None) -> OracleResult:
+    """Dense-sampling oracle with local refinement of near-contacts: ``n`` grid samples
+    (by default a spacing of at most :data:`SPACING`)."""
     c = np.asarray(c, dtype=float)
+    if n is None:
+        n = max(MIN_SAMPLES, math.ceil(duration / SPACING) + 1)
     t = t_start + duration * np.linspace(0.0, 1.0, n)
     dt = duration / (n - 1) if duration > 0 else 0.0
     m = margins(world, c, t_start, t)  # (C, n)
