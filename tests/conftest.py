@@ -88,7 +88,10 @@ def _adopt_the_background_compile(folder: Path, proc: subprocess.Popen) -> None:
             return  # no compile to wait for (it failed, or never started)
         time.sleep(0.5)
     if any(folder.glob("kinoplan-jit-warm-*")):
-        adopt_numba_cache(folder)
+        try:
+            adopt_numba_cache(folder)
+        except OSError:
+            pass  # (the session compiles what it lacks, as without the copy)
 
 
 def pytest_sessionfinish(session):

@@ -1,30 +1,36 @@
 """The test session's use of the background-compile test's Numba cache (tests/conftest.py):
 whether this process's cache is cold, whether that compile still runs, and the copy."""
 
+import inspect
 import os
 import shutil
 from pathlib import Path
 
 
-def package_dir() -> Path:
-    import kinoplan
-
-    return Path(os.path.abspath(kinoplan.__file__)).parent  # (as Numba names the sources)
-
-
-def own_cache_dir(source_dir: Path) -> Path:
-    """Where this process's Numba keeps the cache of the sources in ``source_dir``."""
+def cache_dirs() -> list[tuple[str, Path]]:
+    """For each folder of kernel sources: the sub-folder a ``NUMBA_CACHE_DIR`` gives it,
+    and the folder this process's Numba caches it in (as its dispatchers found it:
+    ``__pycache__`` beside the sources, or elsewhere where that is not writable)."""
     from numba.core.caching import _CacheLocator
 
-    own = os.environ.get("NUMBA_CACHE_DIR")
-    if own:
-        return Path(own) / _CacheLocator.get_suitable_cache_subpath(str(source_dir / "any.py"))
-    return source_dir / "__pycache__"
+    from kinoplan.warmup import _kernel_modules
+
+    dirs = {}
+    for module in _kernel_modules():
+        for value in vars(module).values():
+            own = getattr(getattr(value, "_cache", None), "_cache_path", None)  # (Numba-private)
+            if own and callable(getattr(value, "py_func", None)):
+                sub = _CacheLocator.get_suitable_cache_subpath(os.path.abspath(inspect.getfile(value.py_func)))
+                dirs[sub] = Path(own)
+    return sorted(dirs.items())
 
 
 def own_cache_is_cold() -> bool:
     """No compiled planner loop in this process's cache yet."""
-    return not any(own_cache_dir(package_dir() / "planning").glob("_kernels.grow-*.nbi"))
+    from kinoplan.planning import _kernels
+
+    own = getattr(getattr(_kernels.grow, "_cache", None), "_cache_path", None)  # None: not compiled
+    return own is not None and not any(Path(own).glob("_kernels.grow-*.nbi"))
 
 
 def compile_pid(folder: Path) -> int | None:
@@ -40,18 +46,16 @@ def compile_pid(folder: Path) -> int | None:
     return None
 
 
-def adopt_numba_cache(folder: Path) -> int:
-    """Copy the Numba cache of kinoplan's sources from ``folder`` (a ``NUMBA_CACHE_DIR``)
-    into this process's cache, function by function where it has no index yet: the data
-    files first, the index last, each through a temporary name. Returns how many."""
-    from numba.core.caching import _CacheLocator
-
+def adopt_numba_cache(folder: Path, dirs: list[tuple[str, Path]] | None = None) -> int:
+    """Copy the Numba cache in ``folder`` (a ``NUMBA_CACHE_DIR``) into this process's
+    (``dirs``: :func:`cache_dirs`), function by function where it has no index yet: the
+    data files first, the index last, each through a temporary name. Returns how many
+    functions were copied."""
     copied = 0
-    for source_dir in {p.parent for p in package_dir().rglob("*.py")}:
-        src = folder / _CacheLocator.get_suitable_cache_subpath(str(source_dir / "any.py"))
+    for sub, dst in cache_dirs() if dirs is None else dirs:
+        src = folder / sub
         if not src.is_dir():
             continue
-        dst = own_cache_dir(source_dir)
         dst.mkdir(parents=True, exist_ok=True)
         for index in src.glob("*.nbi"):
             stem = index.name[: -len("nbi")]  # "<module>.<function>-<line>.py311."
