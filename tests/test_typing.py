@@ -17,7 +17,7 @@ else:
 
 
 def test_mypy_passes(early_mypy):
-    """(In a whole run the check started with the session, niced: tests/conftest.py.)"""
+    """(In a whole run the session has started the check earlier, niced: tests/conftest.py.)"""
     code, out = finish_mypy(early_mypy or start_mypy())
     assert code == 0, out
 
