@@ -62,8 +62,9 @@ def test_nearest_is_exact_knn(backward):
     tree.xs[:400] = xs
     tree.xt[:, :400] = xs.T
     scratch = K.new_scratch(401)
+    index = K.new_index(401)
+    fp = np.array([r, math.inf, math.inf, 4.0, math.inf])  # (no index: the linear search)
     guess, counters = tree.guess, tree.counters
-    lb_to, lb_from = scratch.lb, scratch.lb2
     for _ in range(60):
         x = _states(rng, 1)[0]
         k = int(rng.integers(1, 30))
@@ -71,12 +72,14 @@ def test_nearest_is_exact_knn(backward):
             guess[:] = rng.choice([1e-3, 1.0, 100.0])  # a bad guess only costs time
         first = int(rng.integers(0, 3))
         n = int(rng.integers(first + 1, 400))
-        K.lower_bounds(tree.xt, n, x, sqrt_r, a, lb_to, lb_from)
+        # nearest() on the double-precision bounds it is given, through the planner's
+        # entry (_neighbors, which the next test compiles too), without lists collected ahead.
+        K.lower_bounds(tree.xt, n, x, sqrt_r, a, scratch.lb, scratch.lb2)
+        scratch.ncand[:] = -1
+        count = K._neighbors(tree, scratch, index, first, n, x, backward, fp, k, 0 if backward else 1, False)
         if backward:
-            count = K.nearest(tree, scratch, first, n, x, True, r, k, lb_to, 0)
             tau, cost = solve_tau(xs[first:n], x[None], r)
         else:
-            count = K.nearest(tree, scratch, first, n, x, False, r, k, lb_from, 1)
             tau, cost = solve_tau(x[None], xs[first:n], r)
         keys, idx = scratch.keys, scratch.idx
         cost = np.where(tau >= K.MIN_EDGE_DURATION, cost, np.inf)
