@@ -8,14 +8,13 @@ import shutil
 import signal
 import subprocess
 import tempfile
-import time
 from pathlib import Path
 
 import pytest
 
-from jit_probe import start_probe
+from jit_probe import compile_pid, start_probe, wait_until_warm
 from mypy_check import start_mypy
-from session_cache import adopt_numba_cache, compile_pid, own_cache_is_cold
+from session_cache import adopt_numba_cache, own_cache_is_cold
 
 os.environ["KINOPLAN_JIT"] = "1"
 os.environ.setdefault("KINOPLAN_NO_BACKGROUND_WARMUP", "1")
@@ -72,7 +71,7 @@ def pytest_runtest_setup(item):
         _adopt_the_background_compile(*early)
     items = item.session.items
     if len(items) > 1 and any(i.nodeid.endswith(_MYPY_TEST) for i in items) and _mypy_installed():
-        config.stash[_EARLY_MYPY] = start_mypy(niceness=10)
+        config.stash[_EARLY_MYPY] = start_mypy(niced=True)
 
 
 def _mypy_installed() -> bool:
@@ -80,14 +79,7 @@ def _mypy_installed() -> bool:
 
 
 def _adopt_the_background_compile(folder: Path, proc: subprocess.Popen) -> None:
-    if not own_cache_is_cold():
-        return
-    deadline = time.monotonic() + 300
-    while time.monotonic() < deadline and not any(folder.glob("kinoplan-jit-warm-*")):
-        if proc.poll() is not None and compile_pid(folder) is None:
-            return  # no compile to wait for (it failed, or never started)
-        time.sleep(0.5)
-    if any(folder.glob("kinoplan-jit-warm-*")):
+    if own_cache_is_cold() and wait_until_warm(folder, proc, timeout=300):
         try:
             adopt_numba_cache(folder)
         except OSError:

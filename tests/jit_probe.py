@@ -5,6 +5,8 @@
 import os
 import subprocess
 import sys
+import time
+from pathlib import Path
 
 PROBE = (
     "import kinoplan as kp; from kinoplan import _jit; "
@@ -36,3 +38,28 @@ def finish_probe(proc: subprocess.Popen) -> list:
 
 def probe(cache, code=PROBE, **env) -> list:
     return finish_probe(start_probe(cache, code, **env))
+
+
+def compile_pid(folder: Path) -> int | None:
+    """The pid of the background compile into ``folder`` while it runs (its lock names
+    it, and that pid is still a kinoplan.warmup process, not a reused one), else None."""
+    for lock in folder.glob("kinoplan-jit-warming-*"):
+        try:
+            pid = int(lock.read_text())
+            if b"kinoplan.warmup" in Path(f"/proc/{pid}/cmdline").read_bytes():
+                return pid
+        except (ValueError, OSError):
+            pass
+    return None
+
+
+def wait_until_warm(folder: Path, proc: subprocess.Popen, timeout: float) -> bool:
+    """Wait, up to ``timeout`` s, for the background compile that the probe ``proc``
+    started into ``folder`` to mark it warm; False if it does not (or no compile runs
+    once the probe has ended)."""
+    deadline = time.monotonic() + timeout
+    while not any(folder.glob("kinoplan-jit-warm-*")):
+        if time.monotonic() > deadline or (proc.poll() is not None and compile_pid(folder) is None):
+            return False
+        time.sleep(0.5)
+    return True

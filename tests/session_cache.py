@@ -1,5 +1,5 @@
 """The test session's use of the background-compile test's Numba cache (tests/conftest.py):
-whether this process's cache is cold, whether that compile still runs, and the copy."""
+whether this process's cache is cold, and the copy."""
 
 import inspect
 import os
@@ -31,19 +31,6 @@ def own_cache_is_cold() -> bool:
 
     own = getattr(getattr(_kernels.grow, "_cache", None), "_cache_path", None)  # None: not compiled
     return own is not None and not any(Path(own).glob("_kernels.grow-*.nbi"))
-
-
-def compile_pid(folder: Path) -> int | None:
-    """The pid of the background compile into ``folder`` while it runs (its lock names
-    it, and that pid is still a kinoplan.warmup process, not a reused one), else None."""
-    for lock in folder.glob("kinoplan-jit-warming-*"):
-        try:
-            pid = int(lock.read_text())
-            if b"kinoplan.warmup" in Path(f"/proc/{pid}/cmdline").read_bytes():
-                return pid
-        except (ValueError, OSError):
-            pass
-    return None
 
 
 def adopt_numba_cache(folder: Path, dirs: list[tuple[str, Path]] | None = None) -> int:

@@ -5,7 +5,7 @@ import subprocess
 import sys
 import time
 
-from jit_probe import FLAGS, finish_probe, probe, start_probe
+from jit_probe import FLAGS, finish_probe, probe, start_probe, wait_until_warm
 
 
 def test_auto_mode_plans_as_python_on_a_cold_cache_without_background_work(tmp_path):
@@ -28,9 +28,7 @@ def test_background_warmup_makes_the_next_process_compiled(tmp_path, early_cold_
     (tests/conftest.py), so the ~1.5 min compile runs beside the other tests."""
     folder, proc = early_cold_probe or (tmp_path, start_probe(tmp_path))
     assert finish_probe(proc) == ["False", "True", "SOLVED"]  # cold: starts the background compile
-    deadline = time.time() + 240
-    while time.time() < deadline and not any(p.name.startswith("kinoplan-jit-warm-") for p in folder.iterdir()):
-        time.sleep(1.0)
+    wait_until_warm(folder, proc, timeout=240)
     names = [p.name for p in folder.iterdir()]
     assert any(n.startswith("kinoplan-jit-warm-") for n in names), names
     assert not any(n.startswith("kinoplan-jit-warming-") for n in names)
