@@ -8,7 +8,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import kinoplan as kp
-from kinoplan.dynamics.double_integrator import cost_at, solve_pair, solve_scalars, solve_scalars_two, solve_tau
+from kinoplan.dynamics.double_integrator import (
+    cost_at,
+    cost_exceeds,
+    solve_pair,
+    solve_scalars,
+    solve_scalars_two,
+    solve_tau,
+)
 
 PAPER_START = [2.3, -2.3, 1.0, -1.0]
 PAPER_GOAL = [0.0, 0.0, 0.0, 0.0]
@@ -274,3 +281,35 @@ def test_two_solves_at_once_are_bit_identical_to_two_single_solves(r):
         # bit for bit (assert_array_equal takes -0.0 for 0.0)
         assert two[:, :2].tobytes() == single[i::2].tobytes()
         assert two[:, 2:].tobytes() == single[j::2].tobytes()
+
+
+@pytest.mark.parametrize("r", [0.02, 0.5, 2.0])
+def test_cost_exceeds_is_true_only_where_the_solve_finds_the_cost_above_the_limit(r):
+    """cost_exceeds proves c* > limit: wherever it says so, the exact solve (what the
+    planner's walks would otherwise run) finds a cost above the limit, over the parity
+    pairs and equal states, at limits around the cost (ties, 1e-12 and 1e-9 either side,
+    the degenerate 2 sqrt(r)|Δv|, 0 and infinity). And it is no stub: it proves nearly
+    all random pairs whose cost is 10 % above the limit (nearly equal moving states,
+    where the quartic cancels, are left to the solve)."""
+    rng = np.random.default_rng(int(r * 100) + 11)
+    x0, x1 = _parity_pairs(rng, 3000)
+    x1[::89] = x0[::89]
+    steps = np.concatenate([x1[:, :2] - x0[:, :2], x0[:, 2:], x1[:, 2:]], axis=1)
+    cost = np.array([solve_scalars(*row, r)[1] for row in steps])
+    dv = np.hypot(steps[:, 4] - steps[:, 2], steps[:, 5] - steps[:, 3])
+    factors = (1.0, 1 - 1e-12, 1 + 1e-12, 1 - 1e-9, 1 + 1e-9, 1 / 1.01, 1 / 1.1, 0.5, 1.5)
+    for f in factors:
+        limits = cost * f
+        got = np.array([cost_exceeds(*row, r, lim) for row, lim in zip(steps, limits)])
+        assert np.all(cost[got] > limits[got]), f
+        if f >= 1.0:
+            assert not np.any(got), f
+    for limits in (2.0 * np.sqrt(r) * dv, 2.0 * np.sqrt(r) * dv * (1 + 1e-7), np.zeros_like(cost)):
+        got = np.array([cost_exceeds(*row, r, lim) for row, lim in zip(steps, limits)])
+        assert np.all(cost[got] > limits[got])
+    assert not any(cost_exceeds(*row, r, math.inf) for row in steps[:50])
+    assert not any(cost_exceeds(*row, r, math.nan) for row in steps[:50])
+    plain = np.concatenate([rng.normal(0.0, 3.0, (2000, 2)), rng.normal(0.0, 1.5, (2000, 4))], axis=1)
+    cost = np.array([solve_scalars(*row, r)[1] for row in plain])
+    for f, share in ((1 / 1.1, 0.9), (0.5, 0.97)):
+        assert np.mean([cost_exceeds(*row, r, c * f) for row, c in zip(plain, cost)]) > share, f

@@ -90,6 +90,36 @@ def test_nearest_is_exact_knn(backward):
     assert counters[K.SOLVES] < 0.5 * 60 * 200  # the bound skipped most exact solves
 
 
+def test_the_walks_solve_fewer_nodes_than_have_a_bound_below_the_kth_cost():
+    """A walk's current k-th cost never falls below the final one, so on bounds alone it
+    solves every node whose bound is below the final k-th cost; the cost certificate
+    (cost_exceeds) leaves some of them unsolved, and the lists stay exact."""
+    rng = np.random.default_rng(3)
+    r = 0.5
+    sqrt_r, a = math.sqrt(r), 3.0 / (32.0 * math.sqrt(r))
+    n, k = 2000, 25
+    xs = np.column_stack([rng.uniform(-9, 9, n), rng.uniform(-6, 6, n), rng.uniform(-2, 2, (n, 2))])
+    tree, scratch, index = K.new_tree(n + 1), K.new_scratch(n + 1), K.new_index(n + 1)
+    tree.xs[:n] = xs
+    tree.xt[:, :n] = xs.T
+    fp = np.array([r, math.inf, math.inf, 4.0, math.inf])
+    solves = below = 0
+    for q in range(40):
+        x = np.array([rng.uniform(-9, 9), rng.uniform(-6, 6), *rng.uniform(-2, 2, 2)])
+        backward = q % 2 == 0
+        K.lower_bounds(tree.xt, n, x, sqrt_r, a, scratch.lb, scratch.lb2)
+        scratch.ncand[:] = -1
+        before = tree.counters[K.SOLVES]
+        count = K._neighbors(tree, scratch, index, 0, n, x, backward, fp, k, 0 if backward else 1, False)
+        solves += tree.counters[K.SOLVES] - before
+        _, cost = solve_tau(xs, x[None], r) if backward else solve_tau(x[None], xs, r)
+        kth = np.sort(cost)[k - 1]
+        np.testing.assert_allclose(scratch.keys[:count], np.sort(cost)[:k], rtol=1e-12)
+        lb = scratch.lb[:n] if backward else scratch.lb2[:n]
+        below += int(np.sum(lb * K.LB_SLACK < kth))
+    assert solves < 0.9 * below
+
+
 def test_first_cut_is_a_margin_over_a_low_order_statistic_of_the_subsample():
     rng = np.random.default_rng(5)
     scratch = K.new_scratch(10)

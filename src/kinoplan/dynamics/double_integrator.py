@@ -46,7 +46,12 @@ from .limits import edge_max_control, edge_max_speed, fit_durations
 #: that elsewhere both solvers keep returning the same root to rounding.
 FIFTH_MARGIN = 1e-12
 
-__all__ = ["DoubleIntegrator", "cost_at", "cost_at_pair", "solve_pair", "solve_scalars", "solve_tau"]
+#: Relative margin [-] by which :func:`cost_exceeds` must find ``c(τ) - limit`` positive
+#: (of the largest term of ``τ³ c(τ)``) before it calls a pair dearer than ``limit``:
+#: ~10⁴ times the rounding of the test's arithmetic.
+EXCEEDS_MARGIN = 1e-12
+
+__all__ = ["DoubleIntegrator", "cost_at", "cost_at_pair", "cost_exceeds", "solve_pair", "solve_scalars", "solve_tau"]
 
 
 def _invariants(x0: np.ndarray, x1: np.ndarray):
@@ -173,6 +178,106 @@ def solve_scalars_two(dpx, dpy, v0x, v0y, v1x, v1y, ex, ey, w0x, w0y, w1x, w1y, 
     if _equal_states(a2, w0x, w0y, w1x, w1y):
         tau2, c2 = 0.0, 0.0
     return tau1, c1, tau2, c2
+
+
+@njit(refcounts=False, inline="always")
+def _positive(b0, b1, b2, b3, b4, tol):
+    """Whether every Bernstein coefficient of a piece exceeds ``tol``."""
+    return min(min(b0, b1), min(min(b2, b3), b4)) > tol
+
+
+@njit(refcounts=False, inline="always")
+def _halves(b0, b1, b2, b3, b4):
+    """De Casteljau at the middle: the Bernstein coefficients of both halves of a piece
+    (the left's five, then the right's last four; the middle value is shared)."""
+    m01 = 0.5 * (b0 + b1)
+    m12 = 0.5 * (b1 + b2)
+    m23 = 0.5 * (b2 + b3)
+    m34 = 0.5 * (b3 + b4)
+    m012 = 0.5 * (m01 + m12)
+    m123 = 0.5 * (m12 + m23)
+    m234 = 0.5 * (m23 + m34)
+    l3 = 0.5 * (m012 + m123)
+    r1 = 0.5 * (m123 + m234)
+    mid = 0.5 * (l3 + r1)
+    return m01, m012, l3, mid, r1, m234, m34
+
+
+@njit(refcounts=False, inline="always")
+def _half_positive(b0, b1, b2, b3, b4, tol):
+    """Whether a piece is proven positive, as it is or as two halves."""
+    if _positive(b0, b1, b2, b3, b4, tol):
+        return True
+    m01, m012, l3, mid, r1, m234, m34 = _halves(b0, b1, b2, b3, b4)
+    return _positive(b0, m01, m012, l3, mid, tol) and _positive(mid, r1, m234, m34, b4, tol)
+
+
+@njit(refcounts=False)
+def cost_exceeds(dpx, dpy, v0x, v0y, v1x, v1y, r, limit):
+    """Whether ``c*(x0, x1) > limit`` is proven without solving (the arguments of
+    :func:`solve_scalars`): ``True`` only where it holds; ``False`` proves nothing.
+
+    A test far cheaper than the closed form (one square root; no cube root, no ``acos``),
+    by the range bound of a polynomial's Bernstein form (Cargo & Shisha, "The Bernstein
+    form of a polynomial", J. Res. NBS 70B, 1966):
+
+    1. ``c(τ) >= τ + r|Δv|²/τ`` (the e-term of the module docstring is at least 0), so
+       ``c(τ) <= limit`` needs ``τ² - limit τ + r|Δv|² <= 0``: a duration in
+       ``[τ₋, τ₊]``, between that quadratic's roots (none: ``c* >= 2 sqrt(r)|Δv| > limit``).
+    2. There ``τ³ (c(τ) - limit) = τ⁴ - limit τ³ + r(|Δv|² + 12|v̄|²) τ² - 24 r (v̄·Δp) τ
+       + 12 r |Δp|²``, a quartic. Its Bernstein coefficients over an interval bound it from
+       below there (the convex-hull property), so where all five are positive, so is the
+       quartic, and ``c(τ) > limit`` on the whole interval. The interval is tried whole,
+       then as halves, then as quarters (de Casteljau's subdivision).
+
+    Rounding cannot turn a proven pair into one that :func:`solve_scalars` finds at or
+    under ``limit``: the interval is widened by ``1e-9 limit`` on both sides (outside it
+    ``τ + r|Δv|²/τ`` exceeds ``limit`` by more than ``1e-13 limit``), the coefficients
+    must exceed :data:`EXCEEDS_MARGIN` times the quartic's largest term (so ``c(τ)``
+    exceeds ``limit`` by about that much inside), and an interval too narrow for that
+    (``2 sqrt(r) |Δv|`` within 5e-7 of ``limit``) proves nothing.
+
+    The planner's neighbour walks ask it of the candidates whose lower bound is below
+    the ``k``-th cost found so far; on the benchmark trees it proves ~95 % of those that
+    are not among the ``k`` nearest, and the walks keep the same neighbours with a
+    quarter fewer exact solves.
+    """
+    dvx = v1x - v0x
+    dvy = v1y - v0y
+    rq = r * (dvx * dvx + dvy * dvy)
+    disc = limit * limit - 4.0 * rq
+    if disc < -1e-6 * limit * limit:
+        return True  # c* >= 2 sqrt(r)|Δv| > (1 + 5e-7) limit
+    if not disc > 1e-6 * limit * limit:
+        return False  # (also NaN, and an infinite limit)
+    sd = math.sqrt(disc)
+    widen = 1e-9 * limit
+    lo = max(0.5 * (limit - sd) - widen, 0.0)
+    hi = 0.5 * (limit + sd) + widen
+    vbx = 0.5 * (v0x + v1x)
+    vby = 0.5 * (v0y + v1y)
+    a3 = -limit
+    a2 = rq + 12.0 * r * (vbx * vbx + vby * vby)
+    a1 = -24.0 * r * (vbx * dpx + vby * dpy)
+    a0 = 12.0 * r * (dpx * dpx + dpy * dpy)
+    tol = EXCEEDS_MARGIN * ((((hi + limit) * hi + a2) * hi + abs(a1)) * hi + a0)
+    # Taylor coefficients of the quartic at lo, the step h folded in, then Bernstein's.
+    h = hi - lo
+    h2 = h * h
+    b0 = (((lo + a3) * lo + a2) * lo + a1) * lo + a0
+    c1 = (((4.0 * lo + 3.0 * a3) * lo + 2.0 * a2) * lo + a1) * h
+    c2 = ((6.0 * lo + 3.0 * a3) * lo + a2) * h2
+    c3 = (4.0 * lo + a3) * h2 * h
+    b1 = b0 + 0.25 * c1
+    b2 = b0 + 0.5 * c1 + c2 / 6.0
+    b3 = b0 + 0.75 * c1 + 0.5 * c2 + 0.25 * c3
+    b4 = b0 + c1 + c2 + c3 + h2 * h2
+    if _positive(b0, b1, b2, b3, b4, tol):
+        return True
+    m01, m012, l3, mid, r1, m234, m34 = _halves(b0, b1, b2, b3, b4)
+    if not mid > tol:
+        return False  # (the quartic's value there, rounded: c(τ) may be at most the limit)
+    return _half_positive(b0, m01, m012, l3, mid, tol) and _half_positive(mid, r1, m234, m34, b4, tol)
 
 
 @njit(refcounts=False, inline="always")

@@ -76,7 +76,12 @@ subsample, :func:`_first_cut`, ~2 % of the nodes pass it), and the two queries o
 iteration share one branch-free scan for their candidates (:func:`_collect_pair`). The
 walks solve their candidates two at a time (:func:`_offer`,
 :func:`~kinoplan.dynamics.double_integrator.solve_scalars_two`), so that the two solves'
-chains of dependent operations overlap: ~88 instead of ~113 ns per solve.
+chains of dependent operations overlap: ~88 instead of ~113 ns per solve. Once a walk
+holds ``k`` costs, a candidate whose bound is below the ``k``-th is first given a
+second, exact test (:func:`~kinoplan.dynamics.double_integrator.cost_exceeds`: Bernstein
+bounds of ``τ³(c(τ) - limit)``, ~25-35 ns) that proves most of those outside the ``k``
+nearest dearer than it, so it is not solved (:func:`_beyond`): a quarter fewer exact
+solves, the same neighbours.
 
 Large trees (:data:`INDEX_MIN_NODES`) answer the same queries through an
 :class:`Index`: blocks of nearby states whose boxes get a bound of their own
@@ -93,7 +98,7 @@ import numpy as np
 
 from .._cubic import hermite_into
 from .._jit import JIT_ENABLED, njit
-from ..dynamics.double_integrator import cost_at_pair, solve_pair, solve_scalars, solve_scalars_two
+from ..dynamics.double_integrator import cost_at_pair, cost_exceeds, solve_pair, solve_scalars, solve_scalars_two
 from ..dynamics.limits import fit_duration
 from ..world.collision import CONTACT_ROWS, edge_first_contact_into
 
@@ -699,7 +704,7 @@ def _solve_unordered(tree, scratch, first, n, x, backward, r, k, lb, lo, count):
     taus = scratch.taus
     held = -1
     for i in range(first, n):
-        if not lb[i] < lo and not (count == k and lb[i] * LB_SLACK >= keys[k - 1]):
+        if not lb[i] < lo and not (count == k and _beyond(xs, lb, i, x, backward, r, keys[k - 1])):
             held, count = _offer(xs, keys, sidx, taus, counters, held, i, x, backward, r, k, count)
     return _release(xs, keys, sidx, taus, counters, held, x, backward, r, k, count)
 
@@ -863,7 +868,7 @@ def _solve_band(tree, scratch, g, c, x, backward, r, k, lb, lo, hi, count):
             break
         for j in range(start, bucket[b]):
             i = order[j]
-            if count == k and lb[i] * LB_SLACK >= keys[k - 1]:
+            if count == k and _beyond(xs, lb, i, x, backward, r, keys[k - 1]):
                 continue
             held, count = _offer(xs, keys, sidx, taus, counters, held, i, x, backward, r, k, count)
         start = bucket[b]
@@ -1208,6 +1213,8 @@ def nearest_indexed(tree, scratch, index, first, n, x, backward, r, k, g, lb):
             item = hi_[0]
             size = _heap_pop(hk, hi_, size)
             if item < 0:
+                if count == k and _exceeds_row(xs, -item - 1, x, backward, r, keys[k - 1]):
+                    continue  # (its bound, the key, is below the k-th best: hk[0] < thr)
                 tau, c = _solve_row(xs, -item - 1, x, backward, r)
                 count = _keep(keys, sidx, taus, counters, count, k, c, -item - 1, tau)
                 if count == k:
@@ -1314,6 +1321,25 @@ def _solve_rows(xs, i, j, x, backward, r):
         xs[i, 0] - x[0], xs[i, 1] - x[1], x[2], x[3], xs[i, 2], xs[i, 3],
         xs[j, 0] - x[0], xs[j, 1] - x[1], x[2], x[3], xs[j, 2], xs[j, 3], r,
     )  # fmt: skip
+
+
+@njit(inline="always", refcounts=False)
+def _exceeds_row(xs, i, x, backward, r, limit):
+    """:func:`~kinoplan.dynamics.double_integrator.cost_exceeds` between node ``i`` and
+    ``x`` in the query's direction: whether its edge is proven dearer than ``limit``."""
+    if backward:
+        return cost_exceeds(x[0] - xs[i, 0], x[1] - xs[i, 1], xs[i, 2], xs[i, 3], x[2], x[3], r, limit)
+    return cost_exceeds(xs[i, 0] - x[0], xs[i, 1] - x[1], x[2], x[3], xs[i, 2], xs[i, 3], r, limit)
+
+
+@njit(inline="always", refcounts=False)
+def _beyond(xs, lb, i, x, backward, r, limit):
+    """Whether node ``i`` cannot be among the ``k`` nearest once the ``k``-th best is
+    ``limit``: its bound ``lb[i]`` is not below it, or, where it is (the walks' candidates,
+    about twice ``k``), :func:`_exceeds_row` proves the exact cost above it. Either way
+    the exact solve would have found it no cheaper than ``limit``, and the lists stay
+    those of solving it."""
+    return lb[i] * LB_SLACK >= limit or _exceeds_row(xs, i, x, backward, r, limit)
 
 
 # A walk solves its candidates in pairs, which overlap (solve_scalars_two): a candidate
