@@ -23,6 +23,11 @@ def test_quick_benchmark_writes_figures_and_json(tmp_path, warm_planner, capsys)
     assert query["tree_size"] == 300 and query["linear_us"] > 0 and query["index_us"] > 0
     assert query["linear_check"] == query["index_check"] > 0
     assert query["bound_pass_ns_per_node"] > 0 and query["bound_pass_single_ns_per_node"] > 0
+    # Plan time and exact solves per node: at 300 nodes the bound (and the certificate
+    # after it) skips most of the ~2 x 300 solves an iteration's two queries would need.
+    assert [r["tree_size"] for r in saved["scaling"]] == [75, 300]
+    assert all(r["us_per_node"] > 0 for r in saved["scaling"])
+    assert 0 < saved["scaling"][1]["solves_per_node"] < 0.5 * 2 * 300
     assert "nodes" in capsys.readouterr().out
     # What the timings were taken on goes with them.
     here = machine()

@@ -172,6 +172,17 @@ def _query_pairs(tree, scratch, index, xs, fp, k):
     return total
 
 
+@njit(cache=False)
+def _passes(tree, scratch, n, xs, sqrt_r, a_coef, margins, origin):
+    # The bound pass for each state, as the planner runs it: from compiled code (a call
+    # from Python costs microseconds of argument typing, more than the pass at 1000 nodes).
+    for q in range(xs.shape[0]):
+        if margins is None:
+            K.lower_bounds(tree.xt, n, xs[q], sqrt_r, a_coef, scratch.lb, scratch.lb2)
+        else:
+            K.bounds_span32(tree.xt32, 0, n, xs[q], origin, sqrt_r, a_coef, margins[q], scratch.lb32, scratch.lb232)
+
+
 def _queries_us(sizes, n_queries: int, repeats: int) -> list:
     """CPU time of one iteration's two neighbour queries [us], on grown benchmark trees, by
     the linear bound pass and by the block index (the same neighbours), and of the bound
@@ -202,39 +213,39 @@ def _queries_us(sizes, n_queries: int, repeats: int) -> list:
             row[f"{name}_check"] = check  # the same neighbours: the same sum of k-th costs
         sqrt_r = math.sqrt(fp[K.FP_R])
         a_coef = 3.0 / (32.0 * sqrt_r)
-        best = math.inf
-        for _ in range(repeats):
-            t = time.thread_time()
-            for x in xs[:50]:
-                K.lower_bounds(tree.xt, nodes, x, sqrt_r, a_coef, scratch.lb, scratch.lb2)
-            best = min(best, time.thread_time() - t)
-        row["bound_pass_ns_per_node"] = 1e9 * best / (50 * nodes)
-        best = math.inf
-        margins = [K.single_margin(tree, nodes, x, fp[K.FP_R]) for x in xs[:50]]  # O(1) each, once copied
+        margins = np.array([K.single_margin(tree, nodes, x, fp[K.FP_R]) for x in xs[:50]])  # O(1) each, once copied
         origin = tree.xs[0].copy()
+        _passes(tree, scratch, nodes, xs[:1], sqrt_r, a_coef, margins, origin)  # compile
+        best = [math.inf, math.inf]
         for _ in range(repeats):
-            t = time.thread_time()
-            for x, margin in zip(xs[:50], margins):
-                K.bounds_span32(tree.xt32, 0, nodes, x, origin, sqrt_r, a_coef, margin, scratch.lb32, scratch.lb232)
-            best = min(best, time.thread_time() - t)
-        row["bound_pass_single_ns_per_node"] = 1e9 * best / (50 * nodes)
+            for single in (False, True):
+                t = time.thread_time()
+                _passes(tree, scratch, nodes, xs[:50], sqrt_r, a_coef, margins if single else None, origin)
+                best[single] = min(best[single], time.thread_time() - t)
+        row["bound_pass_ns_per_node"] = 1e9 * best[0] / (50 * nodes)
+        row["bound_pass_single_ns_per_node"] = 1e9 * best[1] / (50 * nodes)
         rows.append(row)
     return rows
 
 
 def _scaling(sizes, runs: int, bar) -> list:
-    """Plan time per tree size (p = 0.1, no direct edge), fastest of two for small trees."""
+    """Plan time per tree size (p = 0.1, no direct edge), fastest of two for small trees,
+    and the exact two-point solves per node."""
     rows = []
     base = kp.PlannerConfig(try_direct=False)
     for n in sizes:
         ms = []
+        solves = []
         for seed in range(runs):
             cfg = dataclasses.replace(base, tree_size=n)
             reps = 2 if n <= 1000 else 1
-            ms.append(min(_plan(1000 + seed, cfg).stats.compute_time_ms for _ in range(reps)))
+            plans = [_plan(1000 + seed, cfg) for _ in range(reps)]
+            ms.append(min(p.stats.compute_time_ms for p in plans))
+            solves.append(plans[0].stats.exact_solves / n)
             bar.update()
         median = float(np.median(ms))
-        rows.append({"tree_size": n, "time_ms_median": median, "us_per_node": 1e3 * median / n})
+        row = {"tree_size": n, "time_ms_median": median, "us_per_node": 1e3 * median / n}
+        rows.append(row | {"solves_per_node": float(np.mean(solves))})
     return rows
 
 
@@ -427,9 +438,10 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
     plt.close(fig)
 
     _print_table(growth, box, effects, first_plan)
-    print("\nscaling (p = 0.1, median of runs): nodes, ms, us per node")
+    print("\nscaling (p = 0.1, median of runs): nodes, ms, us per node, exact solves per node")
     for row in scaling:
-        print(f"{row['tree_size']:>6} {row['time_ms_median']:10.2f} {row['us_per_node']:8.1f}")
+        ms, us, solves = row["time_ms_median"], row["us_per_node"], row["solves_per_node"]
+        print(f"{row['tree_size']:>6} {ms:10.2f} {us:8.1f} {solves:8.1f}")
     by_size = {row["tree_size"]: row["us_per_node"] for row in scaling}
     if 1000 in by_size and 10000 in by_size:
         print(f"time per node 1000 -> 10000 nodes: x{by_size[10000] / by_size[1000]:.2f}")
