@@ -215,15 +215,16 @@ def _queries_us(sizes, n_queries: int, repeats: int) -> list:
         a_coef = 3.0 / (32.0 * sqrt_r)
         margins = np.array([K.single_margin(tree, nodes, x, fp[K.FP_R]) for x in xs[:50]])  # O(1) each, once copied
         origin = tree.xs[0].copy()
-        _passes(tree, scratch, nodes, xs[:1], sqrt_r, a_coef, margins, origin)  # compile
-        best = [math.inf, math.inf]
+        passes = [math.inf, math.inf]  # double, single precision
+        for single in (False, True):  # compile both
+            _passes(tree, scratch, nodes, xs[:1], sqrt_r, a_coef, margins if single else None, origin)
         for _ in range(repeats):
             for single in (False, True):
                 t = time.thread_time()
                 _passes(tree, scratch, nodes, xs[:50], sqrt_r, a_coef, margins if single else None, origin)
-                best[single] = min(best[single], time.thread_time() - t)
-        row["bound_pass_ns_per_node"] = 1e9 * best[0] / (50 * nodes)
-        row["bound_pass_single_ns_per_node"] = 1e9 * best[1] / (50 * nodes)
+                passes[single] = min(passes[single], time.thread_time() - t)
+        row["bound_pass_ns_per_node"] = 1e9 * passes[0] / (50 * nodes)
+        row["bound_pass_single_ns_per_node"] = 1e9 * passes[1] / (50 * nodes)
         rows.append(row)
     return rows
 
