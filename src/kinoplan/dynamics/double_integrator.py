@@ -238,9 +238,9 @@ def cost_exceeds(dpx, dpy, v0x, v0y, v1x, v1y, r, limit):
     (``2 sqrt(r) |Δv|`` within 5e-7 of ``limit``) proves nothing.
 
     The planner's neighbour walks ask it of the candidates whose lower bound is below
-    the ``k``-th cost found so far; on the benchmark trees it proves ~95 % of those that
-    are not among the ``k`` nearest, and the walks keep the same neighbours with a
-    quarter fewer exact solves.
+    the ``k``-th cost found so far; on the benchmark trees it proves ~90 % of those that
+    are not among the ``k`` nearest (92 % at 1000 nodes, 89 % at 10 000), and the walks
+    keep the same neighbours with a quarter fewer exact solves.
     """
     dvx = v1x - v0x
     dvy = v1y - v0y
