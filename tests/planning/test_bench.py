@@ -2,6 +2,9 @@
 
 import json
 
+import numpy as np
+import pytest
+
 from kinoplan.experiments import bench_planner
 from kinoplan.experiments.bench import machine
 
@@ -28,6 +31,8 @@ def test_quick_benchmark_writes_figures_and_json(tmp_path, warm_planner, capsys)
     assert [r["tree_size"] for r in saved["scaling"]] == [75, 300]
     assert all(r["us_per_node"] > 0 for r in saved["scaling"])
     assert 0 < saved["scaling"][1]["solves_per_node"] < 0.5 * 2 * 300
+    # k(n) = ceil(4 ln(n + 1)) over n = 1 ... 300: 3, 5, 6, 7, ... 23.
+    assert saved["scaling"][1]["mean_k"] == pytest.approx(np.mean(np.ceil(4.0 * np.log(np.arange(2, 302)))))
     assert "nodes" in capsys.readouterr().out
     # What the timings were taken on goes with them.
     here = machine()

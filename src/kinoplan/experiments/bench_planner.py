@@ -231,9 +231,13 @@ def _queries_us(sizes, n_queries: int, repeats: int) -> list:
 
 def _scaling(sizes, runs: int, bar) -> list:
     """Plan time per tree size (p = 0.1, no direct edge), fastest of two for small trees,
-    and the exact two-point solves per node."""
+    the exact two-point solves per node, and the mean ``k`` (neighbours per query) over
+    the tree's growth, by the kernel's own rule: it grows with ``ln n``, and with it the
+    work each query must do however it searches."""
     rows = []
     base = kp.PlannerConfig(try_direct=False)
+    fp = np.zeros(K.N_FP)
+    fp[K.FP_K_FACTOR] = base.neighbor_factor
     for n in sizes:
         ms = []
         solves = []
@@ -246,7 +250,8 @@ def _scaling(sizes, runs: int, bar) -> list:
             bar.update()
         median = float(np.median(ms))
         row = {"tree_size": n, "time_ms_median": median, "us_per_node": 1e3 * median / n}
-        rows.append(row | {"solves_per_node": float(np.mean(solves))})
+        mean_k = float(np.mean([K._k_of(fp, i) for i in range(1, n + 1)]))
+        rows.append(row | {"solves_per_node": float(np.mean(solves)), "mean_k": mean_k})
     return rows
 
 
@@ -439,13 +444,19 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
     plt.close(fig)
 
     _print_table(growth, box, effects, first_plan)
-    print("\nscaling (p = 0.1, median of runs): nodes, ms, us per node, exact solves per node")
+    print("\nscaling (p = 0.1, median of runs): nodes, ms, us per node, exact solves per node, mean k while growing")
     for row in scaling:
         ms, us, solves = row["time_ms_median"], row["us_per_node"], row["solves_per_node"]
-        print(f"{row['tree_size']:>6} {ms:10.2f} {us:8.1f} {solves:8.1f}")
-    by_size = {row["tree_size"]: row["us_per_node"] for row in scaling}
+        print(f"{row['tree_size']:>6} {ms:10.2f} {us:8.1f} {solves:8.1f} {row['mean_k']:8.1f}")
+    by_size = {row["tree_size"]: row for row in scaling}
     if 1000 in by_size and 10000 in by_size:
-        print(f"time per node 1000 -> 10000 nodes: x{by_size[10000] / by_size[1000]:.2f}")
+        small, large = by_size[1000], by_size[10000]
+        growth = large["us_per_node"] / small["us_per_node"]
+        k_growth = large["mean_k"] / small["mean_k"]
+        print(
+            f"time per node 1000 -> 10000 nodes: x{growth:.2f} (mean k x{k_growth:.2f}; "
+            f"per node and neighbour x{growth / k_growth:.2f})"
+        )
     print(
         "\nneighbour queries, one iteration's two (CPU, one core): nodes, linear us, index us, "
         "bound pass ns/node in double and in single precision"
