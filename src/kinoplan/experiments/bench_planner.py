@@ -238,6 +238,7 @@ def _scaling(sizes, runs: int, bar) -> list:
     base = kp.PlannerConfig(try_direct=False)
     fp = np.zeros(K.N_FP)
     fp[K.FP_K_FACTOR] = base.neighbor_factor
+    ks = np.cumsum([K._k_of(fp, i) for i in range(1, max(sizes, default=0) + 1)])  # k summed over growth
     for n in sizes:
         ms = []
         solves = []
@@ -249,9 +250,15 @@ def _scaling(sizes, runs: int, bar) -> list:
             solves.append(plans[0].stats.exact_solves / n)
             bar.update()
         median = float(np.median(ms))
-        row = {"tree_size": n, "time_ms_median": median, "us_per_node": 1e3 * median / n}
-        mean_k = float(np.mean([K._k_of(fp, i) for i in range(1, n + 1)]))
-        rows.append(row | {"solves_per_node": float(np.mean(solves)), "mean_k": mean_k})
+        rows.append(
+            {
+                "tree_size": n,
+                "time_ms_median": median,
+                "us_per_node": 1e3 * median / n,
+                "solves_per_node": float(np.mean(solves)),
+                "mean_k": float(ks[n - 1] / n),
+            }
+        )
     return rows
 
 
