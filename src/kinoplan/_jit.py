@@ -27,6 +27,11 @@ Warmth is recorded by a marker file named after the kinoplan version and a hash 
 compiled sources, next to Numba's cache (``NUMBA_CACHE_DIR`` if set, else the package's
 ``__pycache__``, else ``~/.cache/kinoplan``), so editing a kernel makes the cache cold
 again. ``KINOPLAN_NO_BACKGROUND_WARMUP=1`` stops the background compile.
+
+``KINOPLAN_PHASES=1`` builds the planner's loop with time stamps between its phases
+(:func:`stamp`; read by ``kinoplan bench phases``). Such a build is never cached: the
+disk cache is keyed on the sources, not on this switch, so it would otherwise hand the
+stamped machine code to ordinary runs (or the plain code to a profile).
 """
 
 from __future__ import annotations
@@ -40,7 +45,17 @@ from pathlib import Path
 
 from . import __version__
 
-__all__ = ["COLD_CACHE", "JIT_ENABLED", "ensure_warming", "flush_caches", "mark_warm", "marker_path", "njit"]
+__all__ = [
+    "COLD_CACHE",
+    "JIT_ENABLED",
+    "PHASES",
+    "ensure_warming",
+    "flush_caches",
+    "mark_warm",
+    "marker_path",
+    "njit",
+    "stamp",
+]
 
 _PACKAGE = Path(__file__).resolve().parent
 #: Packages whose modules hold compiled kernels (their sources key the cache marker).
@@ -140,10 +155,22 @@ def _identity(*args, **kwargs):
     return lambda f: f
 
 
+def stamp() -> int:
+    """A time stamp in ticks: the processor's cycle counter where compiled
+    (``llvm.readcyclecounter``; ticks per second vary by machine, so callers calibrate),
+    ``time.perf_counter_ns`` as Python."""
+    return time.perf_counter_ns()
+
+
+#: Whether the planner's loop stamps its phases (``KINOPLAN_PHASES``; a compile-time
+#: constant of the kernels, so the ordinary build carries no stamp).
+PHASES = os.environ.get("KINOPLAN_PHASES", "0") not in ("", "0")
 JIT_ENABLED = False
 COLD_CACHE = False
 njit = _identity
 _MODE = _mode()
+if PHASES and _MODE == "auto":
+    _MODE = "1"  # a profile measures compiled code; and its build is not cached anyway
 if _MODE != "0":
     try:
         # Lazy import: KINOPLAN_JIT=0 runs without importing Numba.
@@ -165,7 +192,7 @@ if _MODE != "0":
                 _HAS_NRT_SWITCH = False
 
             def njit(*args, **kwargs):
-                kwargs.setdefault("cache", True)
+                kwargs.setdefault("cache", not PHASES)
                 kwargs.setdefault("nogil", True)
                 kwargs.setdefault("error_model", "numpy")
                 if not kwargs.pop("refcounts", True) and _HAS_NRT_SWITCH:
@@ -174,6 +201,25 @@ if _MODE != "0":
                     return _numba.njit(**kwargs)(args[0])
                 return _numba.njit(*args, **kwargs)
 
+            from llvmlite import ir as _ir
+            from numba.core import types as _types
+            from numba.core.extending import intrinsic as _intrinsic
+
+            @_intrinsic
+            def _cycles(typingctx):
+                def codegen(context, builder, signature, args):
+                    fnty = _ir.FunctionType(_ir.IntType(64), [])
+                    return builder.call(builder.module.declare_intrinsic("llvm.readcyclecounter", fnty=fnty), [])
+
+                return _types.int64(), codegen
+
+            _python_stamp = stamp
+
+            @njit(inline="always", refcounts=False)
+            def stamp() -> int:  # the compiled twin of the Python one
+                return _cycles()  # type: ignore[call-arg]  # Numba passes the typing context
+
+            stamp.__doc__ = _python_stamp.__doc__
             JIT_ENABLED = True
 
 _warming_started = False

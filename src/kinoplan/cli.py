@@ -175,6 +175,7 @@ def _parser() -> argparse.ArgumentParser:
             "steering",
             "world",
             "planner",
+            "phases",
             "control",
             "online",
             "orca-world",
@@ -185,8 +186,8 @@ def _parser() -> argparse.ArgumentParser:
             "recording",
             "ros",
         ],
-        help="orca-world, soak, soak-drive, sweep, physics, recording and ros are not part of 'all' (they take "
-        "minutes to an hour; physics needs the mujoco and gym extras, recording the foxglove extra, ros ROS 1)",
+        help="phases, orca-world, soak, soak-drive, sweep, physics, recording and ros are not part of 'all' (they "
+        "take minutes to an hour; physics needs the mujoco and gym extras, recording the foxglove extra, ros ROS 1)",
     )
     b.add_argument("--out", type=Path, default=Path("out/bench"))
     b.add_argument("--quick", action="store_true")

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from kinoplan.dynamics.double_integrator import solve_tau
+from kinoplan.experiments.bench_planner import _grown_run
 from kinoplan.planning import _kernels as K
 
 
@@ -291,3 +292,12 @@ def test_single_precision_bounds_stay_below_the_double_precision_ones(r, extent,
     # typical k-th cost.
     if extent <= 11.0 and speed <= 3.0 and r == 0.5:
         assert margin < 0.02 * 2.5
+
+
+def test_the_ordinary_build_stamps_no_phase(warm_planner):
+    # The phase slots are written only by a KINOPLAN_PHASES build (bench phases); a plan
+    # of the ordinary build leaves them at 0 while its other counters count.
+    assert not K.PHASES
+    counters = _grown_run(3, 300).kt.counters
+    assert counters[K.N_NODES] == 300 and counters[K.ITER] >= 300 and counters[K.SOLVES] > 0
+    assert not counters[K.P_ITERATIONS : K.N_COUNTERS].any()

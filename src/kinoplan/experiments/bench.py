@@ -122,6 +122,11 @@ def run(
         from . import bench_planner
 
         results["planner"] = bench_planner.run(out, quick=quick)
+    if suite == "phases":  # not part of "all": its stamped build compiles afresh (~1 min)
+        # Lazy import: each suite loads only when it runs (some need extras).
+        from . import bench_phases
+
+        results["phases"] = bench_phases.run(out, quick=quick)
     if suite in ("all", "control"):
         # Lazy import: each suite loads only when it runs (some need extras).
         from . import bench_control

@@ -229,6 +229,15 @@ def _queries_us(sizes, n_queries: int, repeats: int) -> list:
     return rows
 
 
+def _mean_k(sizes, neighbor_factor: float) -> dict:
+    """The mean ``k`` (neighbours per query) over the growth of a tree to each of
+    ``sizes`` nodes, by the kernel's own rule (:func:`~kinoplan.planning._kernels._k_of`)."""
+    fp = np.zeros(K.N_FP)
+    fp[K.FP_K_FACTOR] = neighbor_factor
+    ks = np.cumsum([K._k_of(fp, i) for i in range(1, max(sizes, default=0) + 1)])  # k summed over growth
+    return {n: float(ks[n - 1] / n) for n in sizes}
+
+
 def _scaling(sizes, runs: int, bar) -> list:
     """Plan time per tree size (p = 0.1, no direct edge), fastest of two for small trees,
     the exact two-point solves per node, and the mean ``k`` (neighbours per query) over
@@ -236,9 +245,7 @@ def _scaling(sizes, runs: int, bar) -> list:
     work each query must do however it searches."""
     rows = []
     base = kp.PlannerConfig(try_direct=False)
-    fp = np.zeros(K.N_FP)
-    fp[K.FP_K_FACTOR] = base.neighbor_factor
-    ks = np.cumsum([K._k_of(fp, i) for i in range(1, max(sizes, default=0) + 1)])  # k summed over growth
+    mean_k = _mean_k(sizes, base.neighbor_factor)
     for n in sizes:
         ms = []
         solves = []
@@ -256,7 +263,7 @@ def _scaling(sizes, runs: int, bar) -> list:
                 "time_ms_median": median,
                 "us_per_node": 1e3 * median / n,
                 "solves_per_node": float(np.mean(solves)),
-                "mean_k": float(ks[n - 1] / n),
+                "mean_k": mean_k[n],
             }
         )
     return rows

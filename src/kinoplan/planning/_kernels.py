@@ -97,7 +97,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .._cubic import hermite_into
-from .._jit import JIT_ENABLED, njit
+from .._jit import JIT_ENABLED, PHASES, njit, stamp
 from ..dynamics.double_integrator import cost_at_pair, cost_exceeds, solve_pair, solve_scalars, solve_scalars_two
 from ..dynamics.limits import fit_duration
 from ..world.collision import CONTACT_ROWS, edge_first_contact_into
@@ -130,7 +130,17 @@ INDEX_STATES = 13  # states whose bound an indexed query computed
 GOAL_LISTED = 14  # nodes 0 .. GOAL_LISTED - 1 are in the goal's neighbour list (Tree.gkeys)
 GOAL_COUNT = 15  # entries of that list
 SINGLE_N = 16  # nodes 0 .. SINGLE_N - 1 are copied into Tree.xt32 (single precision)
-N_COUNTERS = 17
+# Ticks spent per phase (stamped only in a KINOPLAN_PHASES build; see kinoplan._jit.stamp):
+P_ITERATIONS = 17  # whole iterations (insert_state, connect_goal)
+P_PREPARE = 18  # _prepare_bounds: the bound pass and both queries' first lists
+P_CUTS = 19  # within it: the two first cuts (_first_cut)
+P_LISTS = 20  # within it: flags, compaction, split and buckets of the first lists
+P_PARENTS = 21  # the candidate parents' walk (first _neighbors)
+P_CHOOSE = 22  # choose_parent (edge checks of the candidates, cheapest first)
+P_CHILDREN = 23  # the candidate children's walk (second _neighbors)
+P_REWIRE = 24  # the rest of insert_state: the node's insertion, the rewires, the goal
+P_GOAL_SAMPLES = 25  # connect_goal
+N_COUNTERS = 26
 
 # fp (float parameters)
 FP_R = 0
@@ -280,6 +290,25 @@ class Scratch(NamedTuple):
     lb32: np.ndarray  # float32 (cap,) bounds on c*(node, x) from bounds_span32
     lb232: np.ndarray  # float32 (cap,) bounds on c*(x, node) from bounds_span32
     flag: np.ndarray  # uint8 (cap,) which of the two first cuts each node is under (_collect_pair)
+
+
+@njit(inline="always", refcounts=False)
+def _tick():
+    """A time stamp where the build stamps its phases (:data:`PHASES`), else 0."""
+    if PHASES:
+        return stamp()
+    return 0
+
+
+@njit(inline="always", refcounts=False)
+def _phase(counters, slot, since):
+    """Add the ticks since ``since`` to ``counters[slot]`` and return a fresh stamp
+    (nothing, and 0, in the ordinary build)."""
+    if PHASES:
+        now = stamp()
+        counters[slot] += now - since
+        return now
+    return 0
 
 
 def new_tree(cap: int) -> Tree:
@@ -793,8 +822,10 @@ def _collect_pair(tree, scratch, lb_to, lb_from, n, k):
     lists. (One loop that compared and compacted both lists cost ~1.6 ns per node at
     10 000 nodes over varied queries, first cuts and bucket counts included; these three
     ~1.05. A branch per node would be mispredicted at each node that passes.)"""
+    t = _tick()
     cut0 = _first_cut(scratch, lb_to, 0, n, k, tree.guess[0])
     cut1 = _first_cut(scratch, lb_from, 1, n, k, tree.guess[1])
+    t = _phase(tree.counters, P_CUTS, t)
     if not (cut0 > 0.0 and cut1 > 0.0):
         return
     flag = scratch.flag
@@ -827,6 +858,7 @@ def _collect_pair(tree, scratch, lb_to, lb_from, n, k):
     scratch.ncand[1] = c1
     scratch.ccut[0] = cut0
     scratch.ccut[1] = cut1
+    _phase(tree.counters, P_LISTS, t)
 
 
 @njit(inline="always", refcounts=False)
@@ -1641,9 +1673,13 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
     cbuf = scratch.cbuf
     r = fp[FP_R]
     n = counters[N_NODES]
+    t = _tick()
     single = _prepare_bounds(tree, scratch, index, n, x, fp, k)
+    t = _phase(counters, P_PREPARE, t)
     count = _neighbors(tree, scratch, index, 0, n, x, True, fp, k, 0, single)
+    t = _phase(counters, P_PARENTS, t)
     j = choose_parent(tree, scratch, x, count, math.inf, fp, world)
+    t = _phase(counters, P_CHOOSE, t)
     if j < 0:
         counters[REJECTED] += 1
         scratch.ncand[1] = -1  # the children's lists were for x: no later query may take them
@@ -1660,7 +1696,9 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
     xn = xs[new]
 
     # Rewire (lines 9-14): neighbours q for which going through `new` is cheaper.
+    t1 = _tick()
     count = _neighbors(tree, scratch, index, 1, n, xn, False, fp, k, 1, single)
+    t1 = _phase(counters, P_CHILDREN, t1) - t1  # its ticks, which P_REWIRE leaves out
     for j in range(count):
         q = idx[j]
         if not nf[C, new] + keys[j] < nf[C, q]:
@@ -1687,6 +1725,7 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
             if ni[PARENT, goal_slot] >= 0:
                 counters[REWIRES] += 1
             set_parent(tree, goal_slot, new, tau, c, cbuf)
+    _phase(counters, P_REWIRE, t + t1)
     return True
 
 
@@ -1730,11 +1769,14 @@ def grow(tree, scratch, index, world, fp, tree_size, samples, is_goal, seeds, ma
             counters[RAND_POS] = pos + 1
             x = samples[pos]
             goal_sample = is_goal[pos]
+        t = _tick()
         if goal_sample:
             counters[GOAL_SAMPLES] += 1
             connect_goal(tree, scratch, goal_slot, fp, k, world)
+            _phase(counters, P_GOAL_SAMPLES, t)
         else:
             insert_state(tree, scratch, index, x, goal_slot, fp, k, world)
+        _phase(counters, P_ITERATIONS, t)
         counters[ITER] += 1
         if counters[FIRST_SOLUTION] < 0 and tree.ni[PARENT, goal_slot] >= 0:
             counters[FIRST_SOLUTION] = counters[ITER]
