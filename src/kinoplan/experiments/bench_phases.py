@@ -13,7 +13,8 @@ to each size and reports every phase in microseconds per node of the final tree:
 * the choice of parent (edge checks, cheapest first), the insertion and rewiring, the
   goal samples;
 * what the stamps do not cover: the loop itself and the stamps (~10 per iteration), and
-  outside the compiled loop the Python driver (drawing samples, growing the arrays).
+  outside the compiled loop the Python driver (the run's arrays and packed world,
+  drawing samples, growing the arrays).
 
 From the first size to the last it also gives the growth of the time per node, of the
 time per node without the preparation (what a neighbour search that cost nothing would
@@ -98,7 +99,7 @@ def _child(sizes, seeds, progress: bool) -> dict:
     each phase per node, and the wall time per node, for each of ``sizes``."""
     from tqdm import tqdm
 
-    from kinoplan.experiments.bench_planner import _grown_run
+    from kinoplan.experiments.bench_planner import _grow_tree, _grown_run, scenario
     from kinoplan.planning import _kernels as K
 
     if not K.PHASES:
@@ -113,8 +114,9 @@ def _child(sizes, seeds, progress: bool) -> dict:
         per_seed = []
         walls = []
         for seed in seeds:
+            world, start, goal = scenario(seed)
             t = time.perf_counter()
-            run = _grown_run(seed, n)
+            run = _grow_tree(world, start, goal, seed, n)
             wall_us = 1e6 * (time.perf_counter() - t)
             nodes = int(run.kt.counters[K.N_NODES])
             per_seed.append(_phases_per_node(run.kt.counters, ticks_per_us, wall_us, nodes))

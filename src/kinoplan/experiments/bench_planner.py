@@ -151,7 +151,11 @@ def _edge_check_us(repeats: int = 5) -> dict:
 def _grown_run(seed: int, n: int) -> rrt_star._Run:
     """The planner's run on the benchmark scenario ``seed``, its tree grown to ``n`` nodes
     (its compiled arrays in ``kt``, ``scratch``, ``fp``; ``_draw`` samples as it does)."""
-    world, start, goal = scenario(seed)
+    return _grow_tree(*scenario(seed), seed, n)
+
+
+def _grow_tree(world, start, goal, seed: int, n: int) -> rrt_star._Run:
+    """:func:`_grown_run` in a given world (p = 0.1, no direct edge, samples from ``seed``)."""
     cfg = kp.PlannerConfig(try_direct=False, tree_size=n)
     run = rrt_star._Run(world, start, goal, cfg, 0.0, time.perf_counter())
     run.grow(np.random.default_rng(seed), np.empty((0, 4)), None)
