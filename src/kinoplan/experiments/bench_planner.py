@@ -151,7 +151,8 @@ def _edge_check_us(repeats: int = 5) -> dict:
 def _grown_run(seed: int, n: int) -> rrt_star._Run:
     """The planner's run on the benchmark scenario ``seed``, its tree grown to ``n`` nodes
     (its compiled arrays in ``kt``, ``scratch``, ``fp``; ``_draw`` samples as it does)."""
-    return _grow_tree(*scenario(seed), seed, n)
+    world, start, goal = scenario(seed)
+    return _grow_tree(world, start, goal, seed, n)
 
 
 def _grow_tree(world, start, goal, seed: int, n: int) -> rrt_star._Run:
