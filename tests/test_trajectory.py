@@ -98,3 +98,46 @@ def test_one_time_is_evaluated_exactly_like_an_array_of_times():
             assert np.array_equal(traj.state(t), expected)
             assert np.array_equal(traj.state(np.float64(t)), expected)
         assert np.array_equal(traj._states_at(np.asarray(probes[:10])), batch[:10])
+
+
+def _representable_by_terms(c, h):
+    # Each edge on its own: the bound of representable's docstring, term by term.
+    c = np.abs(c)
+    h = h[:, None]
+    with np.errstate(over="ignore", invalid="ignore"):
+        pos = c[..., 0] + h * (c[..., 1] + h * (c[..., 2] + h * c[..., 3]))
+        vel = c[..., 1] + h * (2.0 * c[..., 2] + 3.0 * h * c[..., 3])
+        acc = 2.0 * c[..., 2] + 6.0 * h * c[..., 3]
+        bound = 4.0 * (pos + vel + acc)
+    return np.all(np.isfinite(bound), axis=-1) & np.all(np.isfinite(c), axis=(-2, -1))
+
+
+def test_representable_takes_the_shortcut_only_where_every_edge_passes():
+    from kinoplan.trajectory import representable
+
+    rng = np.random.default_rng(3)
+    scales = [1.0, 1e50, 1e100, 1e150, 1e290, 1e300, 1e307]
+    checked = {True: 0, False: 0}
+    for _ in range(3000):
+        n = int(rng.integers(1, 5))
+        c = rng.normal(size=(n, 2, 4)) * rng.choice(scales) * rng.uniform(0.0, 1.0, (n, 2, 4)) ** 8
+        h = rng.uniform(0.0, 3.0, n) * rng.choice([1.0, 1e10, 1e30, 1e100, 1e200])
+        if rng.random() < 0.1:
+            c.flat[rng.integers(c.size)] = rng.choice([np.inf, -np.inf, np.nan])
+        if rng.random() < 0.1:
+            h[rng.integers(n)] = rng.choice([np.inf, np.nan, -1.0])
+        want = _representable_by_terms(c, h)
+        np.testing.assert_array_equal(representable(c, h), want)
+        checked[bool(want.all())] += 1
+    assert min(checked.values()) > 300  # both outcomes were tried, not only the shortcut
+    # At the edge of overflow: the cubic term M h³ between 1e305 and 1.6e308.
+    edge = {True: 0, False: 0}
+    for _ in range(2000):
+        m = 10.0 ** rng.uniform(280.0, 308.0)
+        c = rng.normal(size=(1, 2, 4)) * 1e-3
+        c[0, int(rng.integers(2)), 3] = m
+        h = np.array([(10.0 ** rng.uniform(305.0, 308.2) / m) ** (1.0 / 3.0)])
+        want = _representable_by_terms(c, h)
+        np.testing.assert_array_equal(representable(c, h), want)
+        edge[bool(want[0])] += 1
+    assert min(edge.values()) > 300

@@ -70,15 +70,29 @@ def _poly_eval(c: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
     return pos, vel, acc
 
 
+#: Below this ``m (1 + H)³`` no edge's bound in :func:`representable` can overflow
+#: (its 4 times 10 times it is still 4e297).
+_ROOM = 1e296
+
+
 def representable(coeffs: np.ndarray, durations: np.ndarray) -> np.ndarray:
     """Per edge, whether position, velocity and acceleration stay finite in float64.
 
     Bounds each on the edge by the sum of its terms' magnitudes (``sum |c_n| h^n`` for the
     position, and likewise for the derivatives), with a factor 4 of head room for the
     intermediate sums of Horner's rule. ``coeffs`` (n, 2, 4), ``durations`` (n,) -> (n,).
+
+    First, for all edges at once: with ``m`` the largest ``|c_n|`` and ``H`` the longest
+    ``|h|``, the three sums are at most ``10 m (1 + H)³``; where that is far from
+    overflowing, every edge passes (a plan's few edges: ~10 instead of ~35 µs).
     """
     c = np.abs(np.asarray(coeffs, dtype=np.float64))
     h = np.asarray(durations, dtype=np.float64)[:, None]
+    if c.size and h.size:
+        largest = float(c.max())
+        longest = float(np.abs(h).max())
+        if longest < 1e90 and largest * (1.0 + longest) ** 3 < _ROOM:  # (False for inf and NaN)
+            return np.ones(h.shape[0], dtype=bool)
     with np.errstate(over="ignore", invalid="ignore"):
         pos = c[..., 0] + h * (c[..., 1] + h * (c[..., 2] + h * c[..., 3]))
         vel = c[..., 1] + h * (2.0 * c[..., 2] + 3.0 * h * c[..., 3])
