@@ -101,15 +101,19 @@ def test_one_time_is_evaluated_exactly_like_an_array_of_times():
 
 
 def _representable_by_terms(c, h):
-    # Each edge on its own: the bound of representable's docstring, term by term.
-    c = np.abs(c)
-    h = h[:, None]
-    with np.errstate(over="ignore", invalid="ignore"):
-        pos = c[..., 0] + h * (c[..., 1] + h * (c[..., 2] + h * c[..., 3]))
-        vel = c[..., 1] + h * (2.0 * c[..., 2] + 3.0 * h * c[..., 3])
-        acc = 2.0 * c[..., 2] + 6.0 * h * c[..., 3]
-        bound = 4.0 * (pos + vel + acc)
-    return np.all(np.isfinite(bound), axis=-1) & np.all(np.isfinite(c), axis=(-2, -1))
+    # Each edge and axis on its own, in Python floats: the bound of representable's
+    # docstring (Horner's sums of |c_n| for the value and both derivatives, times 4).
+    out = []
+    for edge, dur in zip(c, h.tolist()):
+        ok = True
+        for a0, a1, a2, a3 in np.abs(edge).tolist():
+            p = a0 + dur * (a1 + dur * (a2 + dur * a3))
+            v = a1 + dur * (2.0 * a2 + 3.0 * dur * a3)
+            q = 2.0 * a2 + 6.0 * dur * a3
+            total = 4.0 * (p + v + q)
+            ok = ok and math.isfinite(total) and all(math.isfinite(x) for x in (a0, a1, a2, a3))
+        out.append(ok)
+    return np.array(out)
 
 
 def test_representable_takes_the_shortcut_only_where_every_edge_passes():
