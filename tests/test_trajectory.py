@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import kinoplan as kp
+from kinoplan.trajectory import representable
 
 
 def _chain(seed=0, n=5):
@@ -117,8 +118,6 @@ def _representable_by_terms(c, h):
 
 
 def test_representable_takes_the_shortcut_only_where_every_edge_passes():
-    from kinoplan.trajectory import representable
-
     rng = np.random.default_rng(3)
     scales = [1.0, 1e50, 1e100, 1e150, 1e290, 1e300, 1e307]
     checked = {True: 0, False: 0}

@@ -38,7 +38,7 @@ def test_every_phase_is_stamped_and_they_nest(profile):
         assert iterations + phases["driver"] == pytest.approx(row["us_per_node"], rel=1e-9)
 
 
-def test_growth_line_and_json(profile, capsys):
+def test_growth_line_and_json(profile):
     out, res = profile
     first, last = res["rows"]
     g = res["growth"]
