@@ -17,12 +17,12 @@ MEASURED = (
 @pytest.fixture(scope="module")
 def profile(tmp_path_factory):
     out = tmp_path_factory.mktemp("phases")
-    return out, bench_phases.run(out, sizes=(60, 150), runs=1, jit="0", progress=False)
+    return out, bench_phases.run(out, sizes=(60, 150), runs=1, rounds=2, jit="0", progress=False)
 
 
 def test_every_phase_is_stamped_and_they_nest(profile):
     _, res = profile
-    assert [r["tree_size"] for r in res["rows"]] == [60, 150]
+    assert [r["tree_size"] for r in res["rows"]] == [60, 150] and res["rounds"] == 2
     assert res["ticks_per_us"] == pytest.approx(1000.0, rel=0.02)  # perf_counter_ns
     for row in res["rows"]:
         phases = row["phases_us_per_node"]

@@ -1,6 +1,7 @@
 """The planner benchmark runs end to end in its quick form and writes what it promises."""
 
 import json
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -43,3 +44,22 @@ def test_scenario_is_seeded():
     a = bench_planner.scenario(3)[0]
     b = bench_planner.scenario(3)[0]
     assert a.obstacles == b.obstacles and len(a.obstacles) == 8
+
+
+def test_scaling_rows_keep_each_seeds_fastest_round_with_the_sizes_interleaved(monkeypatch):
+    # The same method at every size: each round plans every size in turn (so a drift of
+    # the machine's speed reaches all sizes alike), and each seed keeps its fastest round.
+    calls = []
+    times = iter([5.0, 50.0, 7.0, 70.0, 4.0, 60.0, 6.0, 40.0])  # round 0: seeds 0, 1; round 1
+
+    def fake_plan(seed, cfg):
+        calls.append((seed, cfg.tree_size))
+        return SimpleNamespace(stats=SimpleNamespace(compute_time_ms=next(times), exact_solves=3 * cfg.tree_size))
+
+    monkeypatch.setattr(bench_planner, "_plan", fake_plan)
+    bar = SimpleNamespace(update=lambda *a: None)
+    rows = bench_planner._scaling([10, 100], 2, bar, rounds=2)
+    assert calls == [(1000, 10), (1000, 100), (1001, 10), (1001, 100)] * 2
+    # Per seed the fastest round: size 10 -> 4 and 6 (median 5), size 100 -> 50 and 40 (45).
+    assert [r["time_ms_median"] for r in rows] == [5.0, 45.0]
+    assert [r["solves_per_node"] for r in rows] == [3.0, 3.0]

@@ -94,9 +94,11 @@ def _phases_per_node(counters, ticks_per_us: float, wall_us: float, n: int) -> d
     return {name: value / n for name, value in parts.items()}
 
 
-def _child(sizes, seeds, progress: bool) -> dict:
-    """Measure, in a process built with ``KINOPLAN_PHASES=1``: the mean over ``seeds`` of
-    each phase per node, and the wall time per node, for each of ``sizes``."""
+def _child(sizes, seeds, progress: bool, rounds: int = 2) -> dict:
+    """Measure, in a process built with ``KINOPLAN_PHASES=1``: for each of ``sizes``, the
+    mean over ``seeds`` of each phase per node and of the wall time per node, each seed's
+    taken from the fastest of ``rounds`` growths. A round grows every size in turn, so a
+    drift of the machine's speed reaches all sizes alike."""
     from tqdm import tqdm
 
     from kinoplan.experiments.bench_planner import _grow_tree, _grown_run, scenario
@@ -108,29 +110,32 @@ def _child(sizes, seeds, progress: bool) -> dict:
     _grown_run(0, 300)  # compiles the stamped build
     compile_s = time.perf_counter() - t
     ticks_per_us = _ticks_per_second() / 1e6
-    rows = []
-    bar = tqdm(total=len(sizes) * len(seeds), desc="bench phases", disable=not progress, unit="plan")
-    for n in sizes:
-        per_seed = []
-        walls = []
+    worlds = {seed: scenario(seed) for seed in seeds}
+    best: dict = {}  # (size, seed) -> (wall us per node, phases per node) of the fastest round
+    bar = tqdm(total=rounds * len(sizes) * len(seeds), desc="bench phases", disable=not progress, unit="plan")
+    for _ in range(rounds):
         for seed in seeds:
-            world, start, goal = scenario(seed)
-            t = time.perf_counter()
-            run = _grow_tree(world, start, goal, seed, n)
-            wall_us = 1e6 * (time.perf_counter() - t)
-            nodes = int(run.kt.counters[K.N_NODES])
-            per_seed.append(_phases_per_node(run.kt.counters, ticks_per_us, wall_us, nodes))
-            walls.append(wall_us / nodes)
-            bar.update()
+            for n in sizes:
+                world, start, goal = worlds[seed]
+                t = time.perf_counter()
+                run = _grow_tree(world, start, goal, seed, n)
+                wall_us = 1e6 * (time.perf_counter() - t)
+                nodes = int(run.kt.counters[K.N_NODES])
+                if (n, seed) not in best or wall_us / nodes < best[n, seed][0]:
+                    best[n, seed] = (wall_us / nodes, _phases_per_node(run.kt.counters, ticks_per_us, wall_us, nodes))
+                bar.update()
+    bar.close()
+    rows = []
+    for n in sizes:
+        kept = [best[n, seed] for seed in seeds]
         rows.append(
             {
                 "tree_size": n,
-                "us_per_node": float(np.mean(walls)),
-                "phases_us_per_node": {name: float(np.mean([p[name] for p in per_seed])) for name in PHASE_NAMES},
+                "us_per_node": float(np.mean([wall for wall, _ in kept])),
+                "phases_us_per_node": {name: float(np.mean([p[name] for _, p in kept])) for name in PHASE_NAMES},
             }
         )
-    bar.close()
-    return {"compile_s": compile_s, "ticks_per_us": ticks_per_us, "seeds": list(seeds), "rows": rows}
+    return {"compile_s": compile_s, "ticks_per_us": ticks_per_us, "seeds": list(seeds), "rounds": rounds, "rows": rows}
 
 
 def _growth(rows, neighbor_factor: float) -> dict:
@@ -171,10 +176,13 @@ def _print_table(res: dict) -> None:
         )
     seeds = res["seeds"]
     which = f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {seeds[0]}-{seeds[-1]}, mean over them"
+    which += f", each the fastest of {res['rounds']} rounds over all sizes" if res["rounds"] > 1 else ""
     print(f"({which}; the stamped build compiled in {res['compile_s']:.0f} s; {res['ticks_per_us']:.0f} ticks per us)")
 
 
-def run(out_dir, quick: bool = False, progress: bool = True, *, sizes=None, runs: int | None = None, jit="1") -> dict:
+def run(
+    out_dir, quick: bool = False, progress: bool = True, *, sizes=None, runs: int | None = None, rounds=None, jit="1"
+) -> dict:
     """Profile the planner's phases over tree sizes; writes ``phases.json`` and prints a table.
 
     Parameters
@@ -182,11 +190,12 @@ def run(out_dir, quick: bool = False, progress: bool = True, *, sizes=None, runs
     out_dir : path
         Where ``phases.json`` goes.
     quick : bool
-        Sizes :data:`QUICK_SIZES` and one seed instead of :data:`SIZES` and three.
+        Sizes :data:`QUICK_SIZES`, one seed and one round instead of :data:`SIZES`,
+        three seeds and two rounds.
     progress : bool
         Show a tqdm progress bar (the child's, on standard error).
-    sizes, runs :
-        Override the sizes and the number of seeds (1000, 1001, ...).
+    sizes, runs, rounds :
+        Override the sizes, the number of seeds (1000, 1001, ...) and of rounds.
     jit : str
         ``KINOPLAN_JIT`` of the child: "1" profiles compiled code; "0" the same loop as
         Python (stamps from ``time.perf_counter_ns``; slow, for tests).
@@ -195,8 +204,9 @@ def run(out_dir, quick: bool = False, progress: bool = True, *, sizes=None, runs
 
     sizes = tuple(sizes or (QUICK_SIZES if quick else SIZES))
     seeds = range(1000, 1000 + (runs or (1 if quick else 3)))
+    rounds = rounds or (1 if quick else 2)
     env = dict(os.environ, KINOPLAN_PHASES="1", KINOPLAN_JIT=jit, KINOPLAN_NO_BACKGROUND_WARMUP="1")
-    args = json.dumps({"sizes": list(sizes), "seeds": list(seeds), "progress": progress})
+    args = json.dumps({"sizes": list(sizes), "seeds": list(seeds), "progress": progress, "rounds": rounds})
     done = subprocess.run(
         [sys.executable, "-m", "kinoplan.experiments.bench_phases", args],
         env=env,
@@ -216,4 +226,4 @@ def run(out_dir, quick: bool = False, progress: bool = True, *, sizes=None, runs
 
 if __name__ == "__main__":
     _args = json.loads(sys.argv[1])
-    print(json.dumps(_child(_args["sizes"], _args["seeds"], _args["progress"])))
+    print(json.dumps(_child(_args["sizes"], _args["seeds"], _args["progress"], _args["rounds"])))

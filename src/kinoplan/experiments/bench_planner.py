@@ -14,7 +14,8 @@ the plan time up to 10 000 nodes, the edge check, and one iteration's two neighb
 queries by the linear bound pass and by the block index (what ``INDEX_MIN_NODES`` is
 chosen from).
 Times are wall clock on one core, including the Python driver; the growth sweep keeps
-the fastest of two identical runs of each (deterministic) plan.
+the fastest of two identical runs of each (deterministic) plan, the scaling rows the
+fastest of :data:`SCALING_ROUNDS` rounds that plan every size in turn.
 """
 
 from __future__ import annotations
@@ -243,31 +244,39 @@ def _mean_k(sizes, neighbor_factor: float) -> dict:
     return {n: float(ks[n - 1] / n) for n in sizes}
 
 
-def _scaling(sizes, runs: int, bar) -> list:
-    """Plan time per tree size (p = 0.1, no direct edge), fastest of two for small trees,
+#: Rounds of the scaling rows: every size is planned this many times per seed, the sizes
+#: interleaved within a round, and the fastest kept (the same for every size, so that a
+#: ratio between sizes carries no bias from the method, and a drift of the machine's speed
+#: within a round reaches every size alike).
+SCALING_ROUNDS = 2
+
+
+def _scaling(sizes, runs: int, bar, rounds: int = SCALING_ROUNDS) -> list:
+    """Plan time per tree size (p = 0.1, no direct edge): per seed the fastest of
+    ``rounds`` plans, each round planning every size in turn; the median over seeds. Also
     the exact two-point solves per node, and the mean ``k`` (neighbours per query) over
     the tree's growth, by the kernel's own rule: it grows with ``ln n``, and with it the
     work each query must do however it searches."""
-    rows = []
     base = kp.PlannerConfig(try_direct=False)
     mean_k = _mean_k(sizes, base.neighbor_factor)
-    for n in sizes:
-        ms = []
-        solves = []
+    ms = {(n, seed): math.inf for n in sizes for seed in range(runs)}
+    solves = {}
+    for _ in range(rounds):
         for seed in range(runs):
-            cfg = dataclasses.replace(base, tree_size=n)
-            reps = 2 if n <= 1000 else 1
-            plans = [_plan(1000 + seed, cfg) for _ in range(reps)]
-            ms.append(min(p.stats.compute_time_ms for p in plans))
-            solves.append(plans[0].stats.exact_solves / n)
-            bar.update()
-        median = float(np.median(ms))
+            for n in sizes:
+                p = _plan(1000 + seed, dataclasses.replace(base, tree_size=n))
+                ms[n, seed] = min(ms[n, seed], p.stats.compute_time_ms)
+                solves[n, seed] = p.stats.exact_solves / n  # (deterministic: the same each round)
+                bar.update()
+    rows = []
+    for n in sizes:
+        median = float(np.median([ms[n, seed] for seed in range(runs)]))
         rows.append(
             {
                 "tree_size": n,
                 "time_ms_median": median,
                 "us_per_node": 1e3 * median / n,
-                "solves_per_node": float(np.mean(solves)),
+                "solves_per_node": float(np.mean([solves[n, seed] for seed in range(runs)])),
                 "mean_k": mean_k[n],
             }
         )
@@ -316,7 +325,7 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
 
     scaling_sizes, scaling_runs = ([75, 300], 1) if quick else ([75, 1000, 3000, 10000], 3)
     total = len(sizes) * len(biases) * runs * repeats + 2 * len(box_sizes) * box_runs + 6 * replan_runs
-    total += len(scaling_sizes) * scaling_runs
+    total += len(scaling_sizes) * scaling_runs * SCALING_ROUNDS
     bar = tqdm(total=total, desc="bench planner", disable=not progress, unit="plan")
     growth = {}
     for p in biases:
@@ -463,7 +472,10 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
     plt.close(fig)
 
     _print_table(growth, box, effects, first_plan)
-    print("\nscaling (p = 0.1, median of runs): nodes, ms, us per node, exact solves per node, mean k while growing")
+    print(
+        f"\nscaling (p = 0.1; per seed the fastest of {SCALING_ROUNDS} rounds over all sizes, the median over seeds): "
+        "nodes, ms, us per node, exact solves per node, mean k while growing"
+    )
     for row in scaling:
         ms, us, solves = row["time_ms_median"], row["us_per_node"], row["solves_per_node"]
         print(f"{row['tree_size']:>6} {ms:10.2f} {us:8.1f} {solves:8.1f} {row['mean_k']:8.1f}")
