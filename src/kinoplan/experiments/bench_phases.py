@@ -33,6 +33,11 @@ from pathlib import Path
 
 import numpy as np
 
+import kinoplan as kp
+from kinoplan._jit import stamp
+from kinoplan.experiments.bench_planner import _grow_tree, _grown_run, _mean_k, scenario
+from kinoplan.planning import _kernels as K
+
 __all__ = ["PHASE_NAMES", "SIZES", "run"]
 
 #: Tree sizes of the full run (``quick``: the first two).
@@ -58,8 +63,6 @@ WALKS = ("parents' walk", "children's walk")
 
 def _ticks_per_second(seconds: float = 0.1) -> float:
     """The rate of :func:`kinoplan._jit.stamp`, against ``time.perf_counter``."""
-    from kinoplan._jit import stamp
-
     stamp()  # compiled before it is timed
     t0 = time.perf_counter()
     s0 = stamp()
@@ -71,7 +74,6 @@ def _ticks_per_second(seconds: float = 0.1) -> float:
 
 def _phases_per_node(counters, ticks_per_us: float, wall_us: float, n: int) -> dict:
     """One grown tree's phases [us per node] from its counters and the wall time of its growth."""
-    from kinoplan.planning import _kernels as K
 
     def us(slot):
         return float(counters[slot]) / ticks_per_us
@@ -99,10 +101,7 @@ def _child(sizes, seeds, progress: bool, rounds: int = 2) -> dict:
     mean over ``seeds`` of each phase per node and of the wall time per node, each seed's
     taken from the fastest of ``rounds`` growths. A round grows every size in turn, so a
     drift of the machine's speed reaches all sizes alike."""
-    from tqdm import tqdm
-
-    from kinoplan.experiments.bench_planner import _grow_tree, _grown_run, scenario
-    from kinoplan.planning import _kernels as K
+    from tqdm import tqdm  # (the plots extra, as bench planner's)
 
     if not K.PHASES:
         raise RuntimeError("bench phases: the kernels were built without KINOPLAN_PHASES=1")
@@ -140,8 +139,6 @@ def _child(sizes, seeds, progress: bool, rounds: int = 2) -> dict:
 
 def _growth(rows, neighbor_factor: float) -> dict:
     """From the first row's size to the last's: the factors by which each part per node grows."""
-    from kinoplan.experiments.bench_planner import _mean_k
-
     first, last = rows[0], rows[-1]
 
     def total(row, names):
@@ -200,8 +197,6 @@ def run(
         ``KINOPLAN_JIT`` of the child: "1" profiles compiled code; "0" the same loop as
         Python (stamps from ``time.perf_counter_ns``; slow, for tests).
     """
-    import kinoplan as kp
-
     sizes = tuple(sizes or (QUICK_SIZES if quick else SIZES))
     seeds = range(1000, 1000 + (runs or (1 if quick else 3)))
     rounds = rounds or (1 if quick else 2)

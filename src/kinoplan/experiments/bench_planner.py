@@ -482,11 +482,11 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
     by_size = {row["tree_size"]: row for row in scaling}
     if 1000 in by_size and 10000 in by_size:
         small, large = by_size[1000], by_size[10000]
-        growth = large["us_per_node"] / small["us_per_node"]
+        per_node = large["us_per_node"] / small["us_per_node"]
         k_growth = large["mean_k"] / small["mean_k"]
         print(
-            f"time per node 1000 -> 10000 nodes: x{growth:.2f} (mean k x{k_growth:.2f}; "
-            f"per node and neighbour x{growth / k_growth:.2f})"
+            f"time per node 1000 -> 10000 nodes: x{per_node:.2f} (mean k x{k_growth:.2f}; "
+            f"per node and neighbour x{per_node / k_growth:.2f})"
         )
     print(
         "\nneighbour queries, one iteration's two (CPU, one core): nodes, linear us, index us, "

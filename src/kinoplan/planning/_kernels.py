@@ -1696,9 +1696,9 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
     xn = xs[new]
 
     # Rewire (lines 9-14): neighbours q for which going through `new` is cheaper.
-    t1 = _tick()
+    t = _phase(counters, P_REWIRE, t)  # (the node's insertion)
     count = _neighbors(tree, scratch, index, 1, n, xn, False, fp, k, 1, single)
-    t1 = _phase(counters, P_CHILDREN, t1) - t1  # its ticks, which P_REWIRE leaves out
+    t = _phase(counters, P_CHILDREN, t)
     for j in range(count):
         q = idx[j]
         if not nf[C, new] + keys[j] < nf[C, q]:
@@ -1725,7 +1725,7 @@ def insert_state(tree, scratch, index, x, goal_slot, fp, k, world):
             if ni[PARENT, goal_slot] >= 0:
                 counters[REWIRES] += 1
             set_parent(tree, goal_slot, new, tau, c, cbuf)
-    _phase(counters, P_REWIRE, t + t1)
+    _phase(counters, P_REWIRE, t)
     return True
 
 
