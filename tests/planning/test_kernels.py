@@ -123,16 +123,32 @@ def test_the_walks_solve_fewer_nodes_than_have_a_bound_below_the_kth_cost():
 
 def test_first_cut_is_a_margin_over_a_low_order_statistic_of_the_subsample():
     rng = np.random.default_rng(5)
-    scratch = K.new_scratch(10)
-    lb = rng.uniform(0.0, 10.0, 2000)
-    for k, first in ((37, 0), (28, 1), (3, 0)):
-        step = max(1, k // K.CUT_STEP_DIV)
-        want = K.CUT_MARGIN * np.sort(lb[first::step])[K.CUT_RANK - 1]
-        assert K._first_cut(scratch, lb, first, len(lb), k, 1.0) == pytest.approx(want, rel=1e-15)
+    head = K.CUT_HEAD
+    for dtype in (np.float64, np.float32):
+        for shape in ("uniform", "ties", "falling"):
+            for k, first in ((37, 0), (28, 1), (3, 0), (23, 1)):
+                step = max(1, k // K.CUT_STEP_DIV)
+                # Around the head's end and the rank, and well past both.
+                for n in (first + 8 * step, first + head * step - 1, first + head * step + 1, 2000):
+                    if shape == "uniform":
+                        lb = rng.uniform(0.0, 10.0, n)
+                    elif shape == "ties":
+                        lb = rng.integers(1, 4, n).astype(float)
+                    else:  # every sample after the head is a new smallest
+                        lb = np.linspace(10.0, 0.5, n)
+                    lb = lb.astype(dtype)
+                    want = K.CUT_MARGIN * float(np.sort(lb[first::step])[K.CUT_RANK - 1])
+                    assert K._first_cut(lb, first, n, k, 1.0) == want, (dtype, shape, k, first, n)
     # Too few nodes, or a subsample whose low bounds are 0 (states on top of the query):
     # the previous k-th cost decides.
-    assert K._first_cut(scratch, lb, 0, K.CUT_RANK - 1, 4, 2.0) == K.GUESS_MARGIN * 2.0
-    assert K._first_cut(scratch, np.zeros(500), 0, 500, 37, 2.0) == K.GUESS_MARGIN * 2.0
+    lb = rng.uniform(1.0, 2.0, 100)
+    for k, first in ((4, 0), (37, 1)):
+        step = max(1, k // K.CUT_STEP_DIV)
+        n = first + (K.CUT_RANK - 1) * step  # seven samples
+        assert K._first_cut(lb, first, n, k, 2.0) == K.GUESS_MARGIN * 2.0
+        assert K._first_cut(lb, first, n + 1, k, 2.0) == K.CUT_MARGIN * float(np.sort(lb[first : n + 1 : step])[-1])
+    assert K._first_cut(np.zeros(500), 0, 500, 37, 2.0) == K.GUESS_MARGIN * 2.0
+    assert K._first_cut(np.zeros(0), 0, 0, 37, 0.0) == 0.0
 
 
 def test_a_cut_in_the_bounds_precision_selects_the_same_nodes():

@@ -219,8 +219,10 @@ GUESS_ROUNDS = 6
 #: against 9 % (and 20 % short) for GUESS_MARGIN times the previous query's k-th cost,
 #: which stays as the fallback when the estimate is 0.
 CUT_MARGIN = 1.25
-CUT_RANK = 8
+CUT_RANK = 8  # the width of _keep_smallest's network
 CUT_STEP_DIV = 4
+#: Samples of the first cut that enter its network without a test (:func:`_first_cut`).
+CUT_HEAD = 64
 
 #: Added to denominators of the branch-free bound pass: at ``D = 0`` it turns ``0 / 0``
 #: into 0 (a valid, smaller bound) in compiled and plain Python alike.
@@ -282,7 +284,6 @@ class Scratch(NamedTuple):
     bucket: np.ndarray  # int64 (2, N_BUCKETS + 2) bucket counts, then starts
     ncand: np.ndarray  # int64 (2,) candidates collected ahead by _collect_pair (-1: none)
     ccut: np.ndarray  # float64 (2,) the cuts they were collected at
-    sub: np.ndarray  # float64 (CUT_RANK,) smallest bounds of the subsample (_first_cut)
     porder: np.ndarray  # int64 (MAX_NEIGHBORS,) candidate parents by total cost (choose_parent)
     ptotal: np.ndarray  # float64 (MAX_NEIGHBORS,) their totals
     pfitted: np.ndarray  # bool (MAX_NEIGHBORS,) whether an edge was fitted to the limits
@@ -346,7 +347,6 @@ def new_scratch(cap: int) -> Scratch:
         bucket=np.empty((2, N_BUCKETS + 2), dtype=np.int64),
         ncand=np.full(2, -1, dtype=np.int64),
         ccut=np.zeros(2),
-        sub=np.empty(CUT_RANK),
         porder=np.empty(MAX_NEIGHBORS, dtype=np.int64),
         ptotal=np.empty(MAX_NEIGHBORS),
         pfitted=np.zeros(MAX_NEIGHBORS, dtype=np.bool_),
@@ -697,7 +697,7 @@ def nearest(tree, scratch, first, n, x, backward, r, k, lb, g):
         cut = scratch.ccut[g]
     else:
         ahead = -1
-        cut = _first_cut(scratch, lb, first, n, k, guess[g]) if m > k + 1 else 0.0
+        cut = _first_cut(lb, first, n, k, guess[g]) if m > k + 1 else 0.0
     if not cut > 0.0 or m <= k + 1:
         # Small tree or no guess yet: every node is a candidate anyway.
         count = _solve_unordered(tree, scratch, first, n, x, backward, r, k, lb, 0.0, count)
@@ -744,29 +744,64 @@ def _bucket_of(v, lo, inv):
     return min(int((v - lo) * inv), N_BUCKETS - 1)
 
 
+@njit(inline="always", refcounts=False)
+def _keep_smallest(s0, s1, s2, s3, s4, s5, s6, s7, v):
+    """``v`` into the ascending eight ``s0 <= ... <= s7``, the largest of the nine dropped:
+    a min/max network, no branch, the eight in registers."""
+    a = min(s0, v)
+    v = max(s0, v)
+    s0 = a
+    a = min(s1, v)
+    v = max(s1, v)
+    s1 = a
+    a = min(s2, v)
+    v = max(s2, v)
+    s2 = a
+    a = min(s3, v)
+    v = max(s3, v)
+    s3 = a
+    a = min(s4, v)
+    v = max(s4, v)
+    s4 = a
+    a = min(s5, v)
+    v = max(s5, v)
+    s5 = a
+    a = min(s6, v)
+    v = max(s6, v)
+    s6 = a
+    return s0, s1, s2, s3, s4, s5, s6, min(s7, v)
+
+
 @njit(refcounts=False)
-def _first_cut(scratch, lb, first, n, k, guess):
+def _first_cut(lb, first, n, k, guess):
     """The first cut of a query over slots ``first .. n - 1`` with bounds ``lb``:
     :data:`CUT_MARGIN` times the :data:`CUT_RANK`-th smallest bound among every
     ``max(1, k // CUT_STEP_DIV)``-th node, or, where that is 0 or there are too few
     nodes, ``GUESS_MARGIN guess`` (the previous query's ``k``-th cost; 0 if none). Any
-    positive cut gives the same neighbours; a good one saves scanning and sorting."""
+    positive cut gives the same neighbours; a good one saves scanning and sorting.
+
+    The eight smallest stay in registers (:func:`_keep_smallest`). The first
+    :data:`CUT_HEAD` samples all go through the network, where a test would often let
+    one in, and so be mispredicted; after them a sample enters only below the eighth,
+    a branch that is nearly always not taken (``8 ln(m / CUT_HEAD)`` times in ``m``
+    samples). On grown benchmark trees, per cut, after the pass as in the planner:
+    1000 nodes 0.77 -> 0.31 µs, 3000 1.11 -> 0.49, 10 000 2.18 -> 1.19, against an
+    insertion sort into an array (which the compiler must reload after every store)."""
     step = max(1, k // CUT_STEP_DIV)
-    sub = scratch.sub
-    count = 0
-    for i in range(first, n, step):
+    inf = lb.dtype.type(math.inf)
+    s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = inf
+    i = first
+    head = min(n, first + CUT_HEAD * step)
+    while i < head:
+        s0, s1, s2, s3, s4, s5, s6, s7 = _keep_smallest(s0, s1, s2, s3, s4, s5, s6, s7, lb[i])
+        i += step
+    while i < n:
         v = lb[i]
-        if count == CUT_RANK and not v < sub[CUT_RANK - 1]:
-            continue
-        j = count if count < CUT_RANK else CUT_RANK - 1
-        while j > 0 and sub[j - 1] > v:
-            sub[j] = sub[j - 1]
-            j -= 1
-        sub[j] = v
-        if count < CUT_RANK:
-            count += 1
-    if count == CUT_RANK and sub[CUT_RANK - 1] > 0.0:
-        return CUT_MARGIN * sub[CUT_RANK - 1]
+        if v < s7:
+            s0, s1, s2, s3, s4, s5, s6, s7 = _keep_smallest(s0, s1, s2, s3, s4, s5, s6, s7, v)
+        i += step
+    if s7 < inf and s7 > 0.0:
+        return CUT_MARGIN * s7
     return GUESS_MARGIN * guess
 
 
@@ -823,8 +858,8 @@ def _collect_pair(tree, scratch, lb_to, lb_from, n, k):
     10 000 nodes over varied queries, first cuts and bucket counts included; these three
     ~1.05. A branch per node would be mispredicted at each node that passes.)"""
     t = _tick()
-    cut0 = _first_cut(scratch, lb_to, 0, n, k, tree.guess[0])
-    cut1 = _first_cut(scratch, lb_from, 1, n, k, tree.guess[1])
+    cut0 = _first_cut(lb_to, 0, n, k, tree.guess[0])
+    cut1 = _first_cut(lb_from, 1, n, k, tree.guess[1])
     t = _phase(tree.counters, P_CUTS, t)
     if not (cut0 > 0.0 and cut1 > 0.0):
         return
