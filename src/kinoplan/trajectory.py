@@ -75,6 +75,13 @@ def _poly_eval(c: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
 _ROOM = 1e296
 
 
+def all_fit(largest: float, longest: float) -> bool:
+    """Whether every edge whose coefficients are at most ``largest`` in magnitude and
+    whose duration is at most ``longest`` is :func:`representable`, by the shared bound
+    ``10 m (1 + H)³`` (False means only: not proven so; False for inf and NaN)."""
+    return longest < 1e90 and largest * (1.0 + longest) ** 3 < _ROOM
+
+
 def representable(coeffs: np.ndarray, durations: np.ndarray) -> np.ndarray:
     """Per edge, whether position, velocity and acceleration stay finite in float64.
 
@@ -88,11 +95,8 @@ def representable(coeffs: np.ndarray, durations: np.ndarray) -> np.ndarray:
     """
     c = np.abs(np.asarray(coeffs, dtype=np.float64))
     h = np.asarray(durations, dtype=np.float64)[:, None]
-    if c.size and h.size:
-        largest = float(c.max())
-        longest = float(np.abs(h).max())
-        if longest < 1e90 and largest * (1.0 + longest) ** 3 < _ROOM:  # (False for inf and NaN)
-            return np.ones(h.shape[0], dtype=bool)
+    if c.size and h.size and all_fit(float(c.max()), float(np.abs(h).max())):
+        return np.ones(h.shape[0], dtype=bool)
     with np.errstate(over="ignore", invalid="ignore"):
         pos = c[..., 0] + h * (c[..., 1] + h * (c[..., 2] + h * c[..., 3]))
         vel = c[..., 1] + h * (2.0 * c[..., 2] + 3.0 * h * c[..., 3])

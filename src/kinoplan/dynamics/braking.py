@@ -8,13 +8,15 @@ followed by rest.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .._validation import as_states, finite_float, positive_float
 from ..errors import InvalidInputError
-from ..trajectory import Trajectory, representable
+from ..trajectory import Trajectory, all_fit, representable
 
-__all__ = ["braking_trajectory"]
+__all__ = ["braking_from", "braking_trajectory"]
 
 
 def braking_trajectory(state, t0: float = 0.0, decel: float = 3.0, hold: float = 1.0) -> Trajectory:
@@ -35,17 +37,33 @@ def braking_trajectory(state, t0: float = 0.0, decel: float = 3.0, hold: float =
     t0 = finite_float(t0, "t0")
     decel = positive_float(decel, "decel")
     hold = positive_float(hold, "hold")
+    return braking_from(state, t0, decel, hold)
+
+
+def braking_from(state: np.ndarray, t0: float, decel: float, hold: float = 1.0) -> Trajectory:
+    """:func:`braking_trajectory` on arguments already checked: ``state`` a finite float64
+    array of shape (4,), ``t0`` a finite float, ``decel`` and ``hold`` positive floats (as
+    the planner's result has them, its entry point having checked its own). Only what
+    float64 cannot hold of the motion is still refused."""
     speed = float(np.hypot(state[2], state[3]))
     if speed == 0.0:
-        return Trajectory.hold(state, t0=t0, duration=hold)
-    t_stop = speed / decel
-    c = np.zeros((2, 2, 4))
-    c[0, :, 0] = state[:2]
-    c[0, :, 1] = state[2:]
-    with np.errstate(over="ignore"):  # refused just below
-        c[0, :, 2] = -0.5 * decel * state[2:] / speed
-        c[1, :, 0] = state[:2] + 0.5 * state[2:] * t_stop  # distance v^2 / (2a) along v
-        knots = np.array([t0, t0 + t_stop, t0 + t_stop + hold])
+        c = np.zeros((1, 2, 4))
+        c[0, :, 0] = state[:2]
+        knots = np.array([t0, t0 + hold])
+    else:
+        t_stop = speed / decel
+        c = np.zeros((2, 2, 4))
+        c[0, :, 0] = state[:2]
+        c[0, :, 1] = state[2:]
+        with np.errstate(over="ignore"):  # refused just below
+            c[0, :, 2] = -0.5 * decel * state[2:] / speed
+            c[1, :, 0] = state[:2] + 0.5 * state[2:] * t_stop  # distance v^2 / (2a) along v
+            knots = np.array([t0, t0 + t_stop, t0 + t_stop + hold])
+    end = float(knots[-1])
+    # No edge lasts longer than the whole motion, so one bound on the largest coefficient
+    # (all_fit) settles it on any field; the per-edge check runs only otherwise.
+    if end - t0 < math.inf and all_fit(float(np.abs(c).max()), end - t0):
+        return Trajectory._trusted(knots, c)
     if not (np.all(np.isfinite(knots)) and np.all(representable(c, np.diff(knots)))):
         raise InvalidInputError(
             f"state: expected a state whose braking motion float64 can hold (v^2 / (2 decel) finite), "

@@ -1825,3 +1825,47 @@ def grow(tree, scratch, index, world, fp, tree_size, samples, is_goal, seeds, ma
 def check_edge(c, t_start, tau, counters, world, buf):
     """:func:`edge_is_free` as an entry point for the driver (direct edge, start check)."""
     return edge_is_free(c, t_start, tau, counters, world, buf)
+
+
+# The driver's own loops (rrt_star._Run), compiled: each is a few numpy lines over a few
+# hundred numbers, where numpy's per-call cost (~1-3 µs a line) dominated a small plan.
+@njit(refcounts=False)
+def fill_samples(u, cos_a, sin_a, x_lo, x_hi, y_lo, y_hi, speed, goal_bias, samples, is_goal):
+    """A block of samples from uniform numbers ``u`` (m, 5): ``is_goal`` where ``u[:, 0]
+    < goal_bias``; positions ``lo + (hi - lo) u[:, 1:3]``; velocities ``speed sqrt(u[:, 3])``
+    times the direction ``(cos_a, sin_a)`` (computed by numpy from ``2π u[:, 4]``, so
+    that the same seed gives the same samples however the rest is computed)."""
+    wx = x_hi - x_lo
+    wy = y_hi - y_lo
+    for i in range(u.shape[0]):
+        is_goal[i] = u[i, 0] < goal_bias
+        samples[i, 0] = x_lo + wx * u[i, 1]
+        samples[i, 1] = y_lo + wy * u[i, 2]
+        s = speed * math.sqrt(u[i, 3])
+        samples[i, 2] = s * cos_a[i]
+        samples[i, 3] = s * sin_a[i]
+
+
+@njit(refcounts=False)
+def inside_static(world, x, y, t):
+    """Whether the point ``(x, y)`` lies inside (or on) an obstacle piece that stands
+    still from ``t`` on for ever (no motion terms, not shrinking, ``lo <= t``, ``hi``
+    infinite), at its size at ``t``."""
+    lo = world.piece_lo
+    hi = world.piece_hi
+    origin = world.piece_origin
+    coeffs = world.piece_coeffs
+    radius = world.piece_radius
+    growth = world.piece_growth
+    for j in range(lo.shape[0]):
+        if not (growth[j] >= 0.0 and lo[j] <= t and hi[j] == math.inf):
+            continue
+        still = True
+        for a in range(2):
+            for m in range(1, coeffs.shape[2]):
+                if coeffs[j, a, m] != 0.0:
+                    still = False
+        gap = math.hypot(coeffs[j, 0, 0] - x, coeffs[j, 1, 0] - y) - (radius[j] + growth[j] * (t - origin[j]))
+        if still and gap <= 0.0:
+            return True
+    return False

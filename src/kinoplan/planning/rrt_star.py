@@ -41,7 +41,7 @@ import numpy as np
 
 from .. import _jit
 from .._validation import as_states, describe, finite_float
-from ..dynamics.braking import braking_trajectory
+from ..dynamics.braking import braking_from
 from ..dynamics.double_integrator import solve_tau
 from ..errors import InvalidInputError
 from ..status import StopReason
@@ -200,6 +200,10 @@ def _seeds(previous, start_time: float, goal: np.ndarray, config: PlannerConfig)
     return np.ascontiguousarray(states[keep][: max(config.tree_size - 1, 0)])
 
 
+#: The index of every tree too small to use one (never read or written by the kernels).
+_UNUSED_INDEX = K.new_index(1)
+
+
 class _Run:
     """One call of :func:`plan`: the preallocated tree and the steps of the algorithm."""
 
@@ -219,7 +223,7 @@ class _Run:
         cap = min(config.tree_size, INITIAL_CAPACITY) + 1
         self.kt = K.new_tree(cap)
         self.scratch = K.new_scratch(cap)
-        self.index = K.new_index(cap)  # built by the kernels once the tree is large
+        self.index = self._new_index(cap)
         kt = self.kt
         kt.xs[0] = start
         kt.xt[:, 0] = start
@@ -259,12 +263,19 @@ class _Run:
     def counters(self) -> np.ndarray:
         return self.kt.counters
 
+    def _new_index(self, cap: int) -> K.Index:
+        """The block index, built by the kernels once the tree passes ``fp[FP_INDEX_FROM]``;
+        a tree that never will gets one shared, empty index that no kernel touches."""
+        if self.config.tree_size > self.fp[K.FP_INDEX_FROM]:
+            return K.new_index(cap)
+        return _UNUSED_INDEX
+
     def _more_space(self) -> None:
         """Double the slots (at most to ``tree_size + 1``)."""
         cap = min(2 * (self.kt.xs.shape[0] - 1), self.config.tree_size) + 1
         self.kt = K.grown_tree(self.kt, cap)
         self.scratch = K.new_scratch(cap)
-        self.index = K.new_index(cap)  # rebuilt at the next query
+        self.index = self._new_index(cap)  # rebuilt at the next query
 
     @property
     def goal_reached(self) -> bool:
@@ -289,19 +300,7 @@ class _Run:
             return False
         if math.hypot(self.goal[2], self.goal[3]) > self.config.max_speed * (1.0 + 1e-12):
             return False
-        w = self.packed
-        lo, hi, origin, coeffs, radius, growth = (
-            w.piece_lo,
-            w.piece_hi,
-            w.piece_origin,
-            w.piece_coeffs,
-            w.piece_radius,
-            w.piece_growth,
-        )
-        t = self.start_time
-        static = np.all(coeffs[:, :, 1:] == 0.0, axis=(1, 2)) & (growth >= 0.0) & (lo <= t) & (hi == math.inf)
-        gap = np.hypot(coeffs[:, 0, 0] - gx, coeffs[:, 1, 0] - gy) - (radius + growth * (t - origin))
-        return not bool(np.any(static & (gap <= 0.0)))
+        return not K.inside_static(self.packed, float(gx), float(gy), self.start_time)
 
     def trivial(self) -> bool:
         """Start equals goal: the zero-length plan is optimal."""
@@ -344,14 +343,12 @@ class _Run:
         cfg = self.config
         u = gen.random((SAMPLE_BLOCK, 5))
         x_lo, x_hi, y_lo, y_hi = self.region
-        speed = min(cfg.sample_speed, cfg.max_speed) * np.sqrt(u[:, 3])
         angle = 2.0 * math.pi * u[:, 4]
         samples = np.empty((SAMPLE_BLOCK, 4))
-        samples[:, 0] = x_lo + (x_hi - x_lo) * u[:, 1]
-        samples[:, 1] = y_lo + (y_hi - y_lo) * u[:, 2]
-        samples[:, 2] = speed * np.cos(angle)
-        samples[:, 3] = speed * np.sin(angle)
-        return samples, u[:, 0] < cfg.goal_bias
+        is_goal = np.empty(SAMPLE_BLOCK, dtype=np.bool_)
+        speed = min(cfg.sample_speed, cfg.max_speed)
+        K.fill_samples(u, np.cos(angle), np.sin(angle), x_lo, x_hi, y_lo, y_hi, speed, cfg.goal_bias, samples, is_goal)
+        return samples, is_goal
 
     @property
     def region(self) -> tuple[float, float, float, float]:
@@ -407,23 +404,28 @@ class _Run:
 
     def tree(self) -> PlanTree:
         n = int(self.counters[K.N_NODES])
-        rows = np.arange(n)
         goal_index = -1
         if self.goal_reached:
-            rows = np.append(rows, self.goal_slot)
+            rows = np.arange(n + 1)
+            rows[n] = self.goal_slot
             goal_index = n
-        nf, ni = self.nf, self.ni
-        parents = ni[K.PARENT, rows].copy()  # the goal slot is never a parent
-        edge_durations = np.where(parents >= 0, nf[K.TAU, rows], 0.0)
-        edge_costs = np.where(parents >= 0, nf[K.EC, rows], 0.0)
+        else:
+            rows = np.arange(n)
+        parents = self.ni[K.PARENT, rows]  # the goal slot is never a parent
+        nf = self.nf[:, rows]  # one copy of the four rows
+        root = parents < 0
+        edge_durations = nf[K.TAU]
+        edge_durations[root] = 0.0
+        edge_costs = nf[K.EC]
+        edge_costs[root] = 0.0
         return PlanTree(
-            states=self.xs[rows].copy(),
+            states=self.xs[rows],  # (fancy indexing copies)
             parents=parents,
-            arrival_times=nf[K.T, rows].copy(),
-            costs=nf[K.C, rows].copy(),
+            arrival_times=nf[K.T],
+            costs=nf[K.C],
             edge_durations=edge_durations,
             edge_costs=edge_costs,
-            edge_coeffs=self.ec[rows].copy(),
+            edge_coeffs=self.ec[rows],
             goal_index=goal_index,
         )
 
@@ -469,5 +471,5 @@ class _Run:
             goal=self.goal.copy(),
             start_time=self.start_time,
             partial=partial,
-            braking=braking_trajectory(self.start, self.start_time, decel),
+            braking=braking_from(self.start, self.start_time, decel),
         )
