@@ -35,6 +35,8 @@ MAX_WORKERS = 1024
 #: Most episodes ``kinoplan bench online`` accepts per planner: each takes seconds, and
 #: the suite runs five variants, so 1000 is already hours of work.
 MAX_EPISODES = 1000
+#: Most rounds ``kinoplan bench --rounds`` accepts (a 10 000-node plan per seed and round).
+MAX_ROUNDS = 20
 
 _SIMULATE_EPILOG = """\
 Settings: a --config file's values hold unless the matching flag is given; then the flag
@@ -199,6 +201,13 @@ def _parser() -> argparse.ArgumentParser:
         "clock (at most 5; 2 of them also on the wall clock)",
     )
     b.add_argument("--seed", type=_seed, default=0)
+    b.add_argument(
+        "--rounds",
+        type=_int_in(1, MAX_ROUNDS),
+        default=None,
+        help=f"bench planner's scaling rows and bench phases: rounds over all sizes, each seed's fastest kept "
+        f"(default 2, bench phases --quick 1; at most {MAX_ROUNDS}); more where the machine is busy or its speed drifts",
+    )
     b.add_argument("--sim", choices=["kinematic", "mujoco"], default="kinematic", help="simulator for bench online")
     b.add_argument(
         "--planners",
@@ -269,6 +278,10 @@ def _check(args) -> settings.Settings | None:
         config = load_sweep(args.config, output=args.out)  # refuses a bad file before any work
         if args.out is None:
             check_out_dir(config.output, "[sweep] output")
+    if args.command == "bench" and args.rounds is not None and args.suite not in ("all", "planner", "phases"):
+        raise InvalidInputError(
+            f"--rounds: expected only with the planner or phases suite (or all), got suite {args.suite!r}"
+        )
     if args.command == "bench" and args.planners is not None:
         from .experiments.bench_online import PLANNER_NAMES
 
@@ -380,6 +393,7 @@ def main(argv: list[str] | None = None) -> int:
                 planners=args.planners,
                 scheduler=args.scheduler,
                 sim=args.sim,
+                rounds=args.rounds,
             )
         elif args.command == "sweep":
             from .experiments.sweep import run_cli as run_sweep

@@ -56,3 +56,18 @@ def test_the_child_refuses_an_unstamped_build():
     # This session's kernels are the ordinary build: profiling them would report zeros.
     with pytest.raises(RuntimeError, match="KINOPLAN_PHASES=1"):
         bench_phases._child((60,), (0,), progress=False)
+
+
+@pytest.mark.parametrize(("suite", "module"), [("phases", "bench_phases"), ("planner", "bench_planner")])
+@pytest.mark.parametrize("rounds", [None, 3])
+def test_the_rounds_flag_reaches_the_suite(monkeypatch, tmp_path, suite, module, rounds):
+    import importlib
+
+    from kinoplan import cli
+
+    got = {}
+    target = importlib.import_module(f"kinoplan.experiments.{module}")
+    monkeypatch.setattr(target, "run", lambda out, **kw: got.update(kw) or {})
+    argv = ["bench", suite, "--out", str(tmp_path)] + ([] if rounds is None else ["--rounds", str(rounds)])
+    assert cli.main(argv) == 0
+    assert got["rounds"] == rounds  # None: the suite's own default

@@ -106,7 +106,13 @@ def run(
     planners=None,
     scheduler: str | None = None,
     sim: str = "kinematic",
+    rounds: int | None = None,
 ) -> dict:
+    """Run benchmark ``suite`` (``all`` or one name of ``kinoplan bench``) into ``out_dir``.
+
+    ``rounds`` (None: each suite's default) sets how many rounds the size-interleaved
+    timings of the planner and phases suites take, each seed's fastest kept: more on a
+    busy or drifting machine."""
     out = Path(out_dir)
     results: dict[str, Any] = {"machine": machine()}
     print(describe_machine(results["machine"]))
@@ -121,12 +127,12 @@ def run(
         # Lazy import: each suite loads only when it runs (some need extras).
         from . import bench_planner
 
-        results["planner"] = bench_planner.run(out, quick=quick)
+        results["planner"] = bench_planner.run(out, quick=quick, rounds=rounds)
     if suite == "phases":  # not part of "all": its stamped build compiles afresh (~1 min)
         # Lazy import: each suite loads only when it runs (some need extras).
         from . import bench_phases
 
-        results["phases"] = bench_phases.run(out, quick=quick)
+        results["phases"] = bench_phases.run(out, quick=quick, rounds=rounds)
     if suite in ("all", "control"):
         # Lazy import: each suite loads only when it runs (some need extras).
         from . import bench_control

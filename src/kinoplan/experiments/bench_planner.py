@@ -283,7 +283,7 @@ def _scaling(sizes, runs: int, bar, rounds: int = SCALING_ROUNDS) -> list:
     return rows
 
 
-def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
+def run(out_dir, quick: bool = False, progress: bool = True, rounds: int | None = None) -> dict:
     """Run the planner benchmark, write figures (PNG) and numbers (JSON), print a table.
 
     Parameters
@@ -295,6 +295,9 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
         A small version (few sizes and runs) for tests.
     progress : bool
         Show a tqdm progress bar.
+    rounds : int, optional
+        Rounds of the scaling rows (default :data:`SCALING_ROUNDS`): each plans every size
+        once per seed, and each seed's fastest is kept.
 
     Returns
     -------
@@ -325,7 +328,8 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
 
     scaling_sizes, scaling_runs = ([75, 300], 1) if quick else ([75, 1000, 3000, 10000], 3)
     total = len(sizes) * len(biases) * runs * repeats + 2 * len(box_sizes) * box_runs + 6 * replan_runs
-    total += len(scaling_sizes) * scaling_runs * SCALING_ROUNDS
+    rounds = SCALING_ROUNDS if rounds is None else rounds
+    total += len(scaling_sizes) * scaling_runs * rounds
     bar = tqdm(total=total, desc="bench planner", disable=not progress, unit="plan")
     growth = {}
     for p in biases:
@@ -405,7 +409,7 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
             cost.append(res.cost)
         effects["reuse_previous"][str(flag)] = _summary(ms, cost)
     effects["reuse_previous"]["remainder_cost_median"] = float(np.median(remainders)) if remainders else None
-    scaling = _scaling(scaling_sizes, scaling_runs, bar)
+    scaling = _scaling(scaling_sizes, scaling_runs, bar, rounds)
     bar.close()
     edge_check = _edge_check_us(repeats=2 if quick else 5)
     queries = _queries_us([300] if quick else [1000, 10000, 30000], 20 if quick else 400, 2 if quick else 3)
@@ -434,6 +438,7 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
         "box": box,
         "effects": effects,
         "scaling": scaling,
+        "scaling_rounds": rounds,
         "edge_check": edge_check,
         "neighbour_queries": queries,
         "first_plan": first_plan,
@@ -473,7 +478,7 @@ def run(out_dir, quick: bool = False, progress: bool = True) -> dict:
 
     _print_table(growth, box, effects, first_plan)
     print(
-        f"\nscaling (p = 0.1; per seed the fastest of {SCALING_ROUNDS} rounds over all sizes, the median over seeds): "
+        f"\nscaling (p = 0.1; per seed the fastest of {rounds} rounds over all sizes, the median over seeds): "
         "nodes, ms, us per node, exact solves per node, mean k while growing"
     )
     for row in scaling:
