@@ -206,7 +206,7 @@ def _parser() -> argparse.ArgumentParser:
         type=_int_in(1, MAX_ROUNDS),
         default=None,
         help=f"bench planner's scaling rows and bench phases: rounds over all sizes, each seed's fastest kept "
-        f"(default 2, bench phases --quick 1; at most {MAX_ROUNDS}); more where the machine is busy or its speed drifts",
+        f"(default 2, bench phases --quick 1; at most {MAX_ROUNDS}); more where the machine is busy or drifts",
     )
     b.add_argument("--sim", choices=["kinematic", "mujoco"], default="kinematic", help="simulator for bench online")
     b.add_argument(
