@@ -750,30 +750,22 @@ def _bucket_of(v, lo, inv):
 
 
 @njit(inline="always", refcounts=False)
+def _order(a, b):
+    """``(min, max)`` of two numbers: one compare-exchange of a sorting network."""
+    return min(a, b), max(a, b)
+
+
+@njit(inline="always", refcounts=False)
 def _keep_smallest(s0, s1, s2, s3, s4, s5, s6, s7, v):
     """``v`` into the ascending eight ``s0 <= ... <= s7``, the largest of the nine dropped:
     a min/max network, no branch, the eight in registers."""
-    a = min(s0, v)
-    v = max(s0, v)
-    s0 = a
-    a = min(s1, v)
-    v = max(s1, v)
-    s1 = a
-    a = min(s2, v)
-    v = max(s2, v)
-    s2 = a
-    a = min(s3, v)
-    v = max(s3, v)
-    s3 = a
-    a = min(s4, v)
-    v = max(s4, v)
-    s4 = a
-    a = min(s5, v)
-    v = max(s5, v)
-    s5 = a
-    a = min(s6, v)
-    v = max(s6, v)
-    s6 = a
+    s0, v = _order(s0, v)
+    s1, v = _order(s1, v)
+    s2, v = _order(s2, v)
+    s3, v = _order(s3, v)
+    s4, v = _order(s4, v)
+    s5, v = _order(s5, v)
+    s6, v = _order(s6, v)
     return s0, s1, s2, s3, s4, s5, s6, min(s7, v)
 
 
