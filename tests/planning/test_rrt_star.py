@@ -15,9 +15,9 @@ from kinoplan.planning import _kernels as K
 from kinoplan.planning import rrt_star
 
 
-def _run(config: kp.PlannerConfig, seed: int = 3, world=None) -> rrt_star._Run:
-    w, start, goal = scenario(seed)
-    return rrt_star._Run(world or w, start, goal, config, 0.0, time.perf_counter())
+def _run(config: kp.PlannerConfig, seed: int = 3) -> rrt_star._Run:
+    world, start, goal = scenario(seed)
+    return rrt_star._Run(world, start, goal, config, 0.0, time.perf_counter())
 
 
 @pytest.mark.parametrize(
