@@ -8,8 +8,6 @@ followed by rest.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .._validation import as_states, finite_float, positive_float
@@ -59,10 +57,10 @@ def braking_from(state: np.ndarray, t0: float, decel: float, hold: float = 1.0) 
             c[0, :, 2] = -0.5 * decel * state[2:] / speed
             c[1, :, 0] = state[:2] + 0.5 * state[2:] * t_stop  # distance v^2 / (2a) along v
             knots = np.array([t0, t0 + t_stop, t0 + t_stop + hold])
-    end = float(knots[-1])
     # No edge lasts longer than the whole motion, so one bound on the largest coefficient
-    # (all_fit) settles it on any field; the per-edge check runs only otherwise.
-    if end - t0 < math.inf and all_fit(float(np.abs(c).max()), end - t0):
+    # (all_fit, False for an infinite or NaN span) settles it on any field; the per-edge
+    # check runs only otherwise.
+    if all_fit(float(np.abs(c).max()), float(knots[-1]) - t0):
         return Trajectory._trusted(knots, c)
     if not (np.all(np.isfinite(knots)) and np.all(representable(c, np.diff(knots)))):
         raise InvalidInputError(

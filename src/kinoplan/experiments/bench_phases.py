@@ -35,7 +35,7 @@ import numpy as np
 
 import kinoplan as kp
 from kinoplan._jit import stamp
-from kinoplan.experiments.bench_planner import _grow_tree, _grown_run, _mean_k, scenario
+from kinoplan.experiments.bench_planner import SCALING_ROUNDS, _grow_tree, _grown_run, _mean_k, fastest_rounds, scenario
 from kinoplan.planning import _kernels as K
 
 __all__ = ["PHASE_NAMES", "SIZES", "run"]
@@ -96,7 +96,7 @@ def _phases_per_node(counters, ticks_per_us: float, wall_us: float, n: int) -> d
     return {name: value / n for name, value in parts.items()}
 
 
-def _child(sizes, seeds, progress: bool, rounds: int = 2) -> dict:
+def _child(sizes, seeds, progress: bool, rounds: int = SCALING_ROUNDS) -> dict:
     """Measure, in a process built with ``KINOPLAN_PHASES=1``: for each of ``sizes``, the
     mean over ``seeds`` of each phase per node and of the wall time per node, each seed's
     taken from the fastest of ``rounds`` growths. A round grows every size in turn, so a
@@ -110,19 +110,18 @@ def _child(sizes, seeds, progress: bool, rounds: int = 2) -> dict:
     compile_s = time.perf_counter() - t
     ticks_per_us = _ticks_per_second() / 1e6
     worlds = {seed: scenario(seed) for seed in seeds}
-    best: dict = {}  # (size, seed) -> (wall us per node, phases per node) of the fastest round
+
+    def measure(n, seed):
+        world, start, goal = worlds[seed]
+        t = time.perf_counter()
+        run = _grow_tree(world, start, goal, seed, n)
+        wall_us = 1e6 * (time.perf_counter() - t)
+        nodes = int(run.kt.counters[K.N_NODES])
+        per_node = wall_us / nodes
+        return per_node, (per_node, _phases_per_node(run.kt.counters, ticks_per_us, wall_us, nodes))
+
     bar = tqdm(total=rounds * len(sizes) * len(seeds), desc="bench phases", disable=not progress, unit="plan")
-    for _ in range(rounds):
-        for seed in seeds:
-            for n in sizes:
-                world, start, goal = worlds[seed]
-                t = time.perf_counter()
-                run = _grow_tree(world, start, goal, seed, n)
-                wall_us = 1e6 * (time.perf_counter() - t)
-                nodes = int(run.kt.counters[K.N_NODES])
-                if (n, seed) not in best or wall_us / nodes < best[n, seed][0]:
-                    best[n, seed] = (wall_us / nodes, _phases_per_node(run.kt.counters, ticks_per_us, wall_us, nodes))
-                bar.update()
+    best = fastest_rounds(sizes, seeds, rounds, measure, bar)
     bar.close()
     rows = []
     for n in sizes:
@@ -188,7 +187,7 @@ def run(
         Where ``phases.json`` goes.
     quick : bool
         Sizes :data:`QUICK_SIZES`, one seed and one round instead of :data:`SIZES`,
-        three seeds and two rounds.
+        three seeds and bench planner's :data:`SCALING_ROUNDS` rounds.
     progress : bool
         Show a tqdm progress bar (the child's, on standard error).
     sizes, runs, rounds :
@@ -199,7 +198,7 @@ def run(
     """
     sizes = tuple(sizes or (QUICK_SIZES if quick else SIZES))
     seeds = range(1000, 1000 + (runs or (1 if quick else 3)))
-    rounds = rounds or (1 if quick else 2)
+    rounds = rounds or (1 if quick else SCALING_ROUNDS)
     env = dict(os.environ, KINOPLAN_PHASES="1", KINOPLAN_JIT=jit, KINOPLAN_NO_BACKGROUND_WARMUP="1")
     args = json.dumps({"sizes": list(sizes), "seeds": list(seeds), "progress": progress, "rounds": rounds})
     done = subprocess.run(

@@ -251,6 +251,21 @@ def _mean_k(sizes, neighbor_factor: float) -> dict:
 SCALING_ROUNDS = 2
 
 
+def fastest_rounds(sizes, seeds, rounds: int, measure, bar) -> dict:
+    """``measure(n, seed) -> (time, result)`` for every size and seed, ``rounds`` times,
+    each round measuring every size in turn seed by seed (so a drift of the machine's
+    speed reaches all sizes alike); per ``(n, seed)`` the result of the fastest round."""
+    best: dict = {}
+    for _ in range(rounds):
+        for seed in seeds:
+            for n in sizes:
+                t, result = measure(n, seed)
+                if (n, seed) not in best or t < best[n, seed][0]:
+                    best[n, seed] = (t, result)
+                bar.update()
+    return {key: result for key, (_, result) in best.items()}
+
+
 def _scaling(sizes, runs: int, bar, rounds: int = SCALING_ROUNDS) -> list:
     """Plan time per tree size (p = 0.1, no direct edge): per seed the fastest of
     ``rounds`` plans, each round planning every size in turn; the median over seeds. Also
@@ -259,24 +274,22 @@ def _scaling(sizes, runs: int, bar, rounds: int = SCALING_ROUNDS) -> list:
     work each query must do however it searches."""
     base = kp.PlannerConfig(try_direct=False)
     mean_k = _mean_k(sizes, base.neighbor_factor)
-    ms = {(n, seed): math.inf for n in sizes for seed in range(runs)}
-    solves = {}
-    for _ in range(rounds):
-        for seed in range(runs):
-            for n in sizes:
-                p = _plan(1000 + seed, dataclasses.replace(base, tree_size=n))
-                ms[n, seed] = min(ms[n, seed], p.stats.compute_time_ms)
-                solves[n, seed] = p.stats.exact_solves / n  # (deterministic: the same each round)
-                bar.update()
+
+    def measure(n, seed):
+        stats = _plan(1000 + seed, dataclasses.replace(base, tree_size=n)).stats
+        return stats.compute_time_ms, (stats.compute_time_ms, stats.exact_solves / n)
+
+    best = fastest_rounds(sizes, range(runs), rounds, measure, bar)
     rows = []
     for n in sizes:
-        median = float(np.median([ms[n, seed] for seed in range(runs)]))
+        ms, solves = zip(*(best[n, seed] for seed in range(runs)), strict=True)
+        median = float(np.median(ms))
         rows.append(
             {
                 "tree_size": n,
                 "time_ms_median": median,
                 "us_per_node": 1e3 * median / n,
-                "solves_per_node": float(np.mean([solves[n, seed] for seed in range(runs)])),
+                "solves_per_node": float(np.mean(solves)),  # (deterministic: the same each round)
                 "mean_k": mean_k[n],
             }
         )

@@ -1843,6 +1843,16 @@ def fill_samples(u, cos_a, sin_a, x_lo, x_hi, y_lo, y_hi, speed, goal_bias, samp
         samples[i, 3] = s * sin_a[i]
 
 
+@njit(inline="always", refcounts=False)
+def _moves(coeffs, j):
+    """Whether obstacle piece ``j`` has a motion term (a coefficient beyond the constant)."""
+    for a in range(coeffs.shape[1]):
+        for m in range(1, coeffs.shape[2]):
+            if coeffs[j, a, m] != 0.0:
+                return True
+    return False
+
+
 @njit(refcounts=False)
 def inside_static(world, x, y, t):
     """Whether the point ``(x, y)`` lies inside (or on) an obstacle piece that stands
@@ -1857,12 +1867,9 @@ def inside_static(world, x, y, t):
     for j in range(lo.shape[0]):
         if not (growth[j] >= 0.0 and lo[j] <= t and hi[j] == math.inf):
             continue
-        still = True
-        for a in range(2):
-            for m in range(1, coeffs.shape[2]):
-                if coeffs[j, a, m] != 0.0:
-                    still = False
+        if _moves(coeffs, j):
+            continue
         gap = math.hypot(coeffs[j, 0, 0] - x, coeffs[j, 1, 0] - y) - (radius[j] + growth[j] * (t - origin[j]))
-        if still and gap <= 0.0:
+        if gap <= 0.0:
             return True
     return False
