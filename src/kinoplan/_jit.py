@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import struct
 import subprocess
 import sys
 import time
@@ -49,7 +50,9 @@ __all__ = [
     "COLD_CACHE",
     "JIT_ENABLED",
     "PHASES",
+    "bits_float",
     "ensure_warming",
+    "float_bits",
     "flush_caches",
     "mark_warm",
     "marker_path",
@@ -162,6 +165,22 @@ def stamp() -> int:
     return time.perf_counter_ns()
 
 
+def _float_bits_py(x: float) -> int:
+    """The IEEE 754 bits of the double ``x`` as a signed 64-bit integer (a reinterpretation,
+    not a conversion; compiled, one register move)."""
+    return struct.unpack("<q", struct.pack("<d", x))[0]
+
+
+def _bits_float_py(i: int) -> float:
+    """The double whose IEEE 754 bits are the signed 64-bit integer ``i`` (the inverse of
+    :func:`float_bits`)."""
+    return struct.unpack("<d", struct.pack("<q", i))[0]
+
+
+float_bits = _float_bits_py
+bits_float = _bits_float_py
+
+
 #: Whether the planner's loop stamps its phases (``KINOPLAN_PHASES``; a compile-time
 #: constant of the kernels, so the ordinary build carries no stamp).
 PHASES = os.environ.get("KINOPLAN_PHASES", "0") not in ("", "0")
@@ -213,7 +232,32 @@ if _MODE != "0":
 
                 return _types.int64(), codegen
 
+            @_intrinsic
+            def _bitcast_to_int(typingctx, x):
+                def codegen(context, builder, signature, args):
+                    return builder.bitcast(args[0], _ir.IntType(64))
+
+                return _types.int64(_types.float64), codegen
+
+            @_intrinsic
+            def _bitcast_to_float(typingctx, i):
+                def codegen(context, builder, signature, args):
+                    return builder.bitcast(args[0], _ir.DoubleType())
+
+                return _types.float64(_types.int64), codegen
+
             _python_stamp = stamp
+
+            @njit(inline="always", refcounts=False)
+            def float_bits(x: float) -> int:  # the compiled twins of the Python ones
+                return _bitcast_to_int(float(x))  # type: ignore[call-arg]
+
+            @njit(inline="always", refcounts=False)
+            def bits_float(i: int) -> float:
+                return _bitcast_to_float(i)  # type: ignore[call-arg]
+
+            float_bits.__doc__ = _float_bits_py.__doc__
+            bits_float.__doc__ = _bits_float_py.__doc__
 
             @njit(inline="always", refcounts=False)
             def stamp() -> int:  # the compiled twin of the Python one

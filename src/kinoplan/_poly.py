@@ -12,18 +12,29 @@ import math
 
 import numpy as np
 
-from ._jit import njit
+from ._jit import bits_float, float_bits, njit
 
 __all__ = [
+    "cardano_root_scalar",
     "depressed_quartic_candidates",
     "depressed_quartic_candidates_scalar",
     "ferrari_candidates_scalar",
     "largest_cubic_root_scalar",
     "largest_real_cubic_root",
+    "real_cbrt",
     "real_cubic_roots",
 ]
 
 _TWO_PI_3 = 2.0 * np.pi / 3.0
+
+#: Added to a third of a positive double's bits, the bits of a first guess of its cube root
+#: with a relative error below ~3 % over the whole normal range (the exponent divides by
+#: three; the constant re-biases it and centres the mantissa's error). Kahan's constant,
+#: from his notes "Computing a Real Cube Root" (1991).
+_CBRT_BITS_BIAS = 0x2A9F7893782DA1CE
+#: Magnitudes outside this range :func:`real_cbrt` scales into it first: its iteration
+#: cubes the estimate, which must stay a normal double.
+_CBRT_RANGE = (1e-290, 1e290)
 
 #: Newton steps that polish the fifth quartic candidate (from ``sqrt(-P)``, see
 #: :func:`depressed_quartic_candidates`); Ferrari's four get one each.
@@ -46,12 +57,17 @@ def _depressed_cubic_real_roots(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     phi = np.arccos(np.clip(arg, -1.0, 1.0)) / 3.0
     trig = m[..., None] * np.cos(phi[..., None] - _TWO_PI_3 * np.arange(3))
     # Cardano branch (one real root).
-    sd = np.sqrt(np.where(three, 0.0, disc))
-    u = np.cbrt(-q / 2.0 + sd)
-    v = np.cbrt(-q / 2.0 - sd)
-    one = (u + v)[..., None] * np.ones(3)
+    one = _cardano_root(p, q, np.where(three, 0.0, disc))[..., None] * np.ones(3)
     roots = np.where(three[..., None], trig, one)
     return -np.sort(-roots, axis=-1)
+
+
+def _cardano_root(p: np.ndarray, q: np.ndarray, disc: np.ndarray) -> np.ndarray:
+    """:func:`cardano_root_scalar` on arrays (``np.cbrt`` for the cube root)."""
+    t = -q / 2.0 - np.copysign(np.sqrt(disc), q)
+    a = np.cbrt(t)
+    nonzero = a != 0.0
+    return np.where(nonzero, a - p / (3.0 * np.where(nonzero, a, 1.0)), 0.0)
 
 
 def real_cubic_roots(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
@@ -97,8 +113,7 @@ def largest_real_cubic_root(b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.n
     three = disc < 0.0
     m = 2.0 * np.sqrt(np.where(three, -p / 3.0, 0.0))
     arg = np.clip(3.0 * q / np.where(three, p * m, -1.0), -1.0, 1.0)
-    sd = np.sqrt(np.where(three, 0.0, disc))
-    z = np.where(three, m * np.cos(np.arccos(arg) / 3.0), np.cbrt(-q / 2.0 + sd) + np.cbrt(-q / 2.0 - sd))
+    z = np.where(three, m * np.cos(np.arccos(arg) / 3.0), _cardano_root(p, q, np.where(three, 0.0, disc)))
     y = z - b / 3.0
     f = ((y + b) * y + c) * y + d
     df = (3.0 * y + 2.0 * b) * y + c
@@ -140,6 +155,58 @@ def depressed_quartic_candidates(P: np.ndarray, Q: np.ndarray, S: np.ndarray) ->
     return x
 
 
+@njit(refcounts=False, inline="always")
+def _cbrt_normal(a):
+    """The cube root of ``a`` in :data:`_CBRT_RANGE`: a first guess from the bits
+    (:data:`_CBRT_BITS_BIAS`, ~5 correct bits), two steps of Halley's iteration ``y <- y
+    (y^3 + 2a) / (2y^3 + a)`` (each triples the correct bits; the ratio formed first, so
+    nothing over- or underflows) and one of Newton's on ``y^3 = a`` for the last bits."""
+    y = bits_float(float_bits(a) // 3 + _CBRT_BITS_BIAS)
+    y3 = y * y * y
+    y = y * ((y3 + 2.0 * a) / (2.0 * y3 + a))
+    y3 = y * y * y
+    y = y * ((y3 + 2.0 * a) / (2.0 * y3 + a))
+    return y - (y * y * y - a) / (3.0 * y * y)
+
+
+@njit(refcounts=False, inline="always")
+def real_cbrt(x):
+    """The real cube root of ``x``, within 3 ulp of the correctly rounded one (measured
+    over 20 000 values from 1e-280 to 1e280 in ``tests/test_poly.py``; ``pow(|x|, 1/3)``,
+    whose exponent is not exactly a third, is off by up to ~14 ulp there at ~3 times the
+    cost).
+
+    :func:`_cbrt_normal` on ``|x|``; a magnitude outside :data:`_CBRT_RANGE` (subnormals
+    included) is first scaled by ``2^(±999)``, exactly, and its root by ``2^(∓333)``.
+    Zero, infinities and NaN come back as they are. The arithmetic is the same as Python
+    and compiled (:func:`kinoplan._jit.float_bits`), so both give the same bits.
+    """
+    a = abs(x)
+    if a > _CBRT_RANGE[0] and a < _CBRT_RANGE[1]:
+        y = _cbrt_normal(a)
+    elif a >= _CBRT_RANGE[1] and a < math.inf:
+        y = _cbrt_normal(a * 2.0**-999) * 2.0**333
+    elif a > 0.0 and a <= _CBRT_RANGE[0]:
+        y = _cbrt_normal(a * 2.0**999) * 2.0**-333
+    else:
+        return x  # the cube root of ±0 and ±inf, and NaN
+    return math.copysign(y, x)
+
+
+@njit(refcounts=False, inline="always")
+def cardano_root_scalar(p, q, disc):
+    """The real root of ``z^3 + p z + q`` where it has only one, that is where ``disc =
+    q^2/4 + p^3/27 >= 0``: Cardano's ``z = u^(1/3) + v^(1/3)`` with ``u, v = -q/2 ±
+    sqrt(disc)``, written without cancellation. ``t``, the one of ``u``, ``v`` of larger
+    magnitude, loses nothing to rounding; the other cube root follows from the product
+    ``u^(1/3) v^(1/3) = -p/3`` (one cube root, :func:`real_cbrt`, instead of two)."""
+    t = -q / 2.0 - math.copysign(math.sqrt(disc), q)
+    a = real_cbrt(t)
+    if a == 0.0:
+        return 0.0  # t = 0: q = 0 and disc = 0, so p = 0 (a triple root at 0)
+    return a - p / (3.0 * a)
+
+
 @njit(refcounts=False)
 def largest_cubic_root_scalar(b, c, d):
     """:func:`largest_real_cubic_root` for one monic cubic ``y^3 + b y^2 + c y + d`` (compiled)."""
@@ -152,10 +219,7 @@ def largest_cubic_root_scalar(b, c, d):
         arg = min(1.0, max(-1.0, arg))
         z = m * math.cos(math.acos(arg) / 3.0)
     else:
-        sd = math.sqrt(disc)
-        u = -q / 2.0 + sd
-        v = -q / 2.0 - sd
-        z = math.copysign(abs(u) ** (1.0 / 3.0), u) + math.copysign(abs(v) ** (1.0 / 3.0), v)
+        z = cardano_root_scalar(p, q, disc)
     y = z - b / 3.0
     f = ((y + b) * y + c) * y + d
     df = (3.0 * y + 2.0 * b) * y + c

@@ -16,7 +16,7 @@ import numpy as np
 from .._cubic import hermite_into
 from .._edges import edge_max_control, edge_max_speed
 from .._jit import njit
-from .._poly import depressed_quartic_candidates_scalar
+from .._poly import cardano_root_scalar, depressed_quartic_candidates_scalar
 from .._validation import positive_float
 
 __all__ = [
@@ -134,10 +134,7 @@ def edge_speed_peak(c, h):
             r2 = m * math.cos(phi - 4.0 * math.pi / 3.0) - B / 3.0
             n = 3
         else:
-            sd = math.sqrt(disc)
-            u = -q / 2.0 + sd
-            v = -q / 2.0 - sd
-            r0 = math.copysign(abs(u) ** (1.0 / 3.0), u) + math.copysign(abs(v) ** (1.0 / 3.0), v) - B / 3.0
+            r0 = cardano_root_scalar(p, q, disc) - B / 3.0
             n = 1
     elif abs(b) > 1e-12 * scale:
         disc = cc * cc - 4.0 * b * d
