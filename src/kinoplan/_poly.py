@@ -27,10 +27,11 @@ __all__ = [
 
 _TWO_PI_3 = 2.0 * np.pi / 3.0
 
-#: Added to a third of a positive double's bits, the bits of a first guess of its cube root
-#: with a relative error below ~3 % over the whole normal range (the exponent divides by
-#: three; the constant re-biases it and centres the mantissa's error). Kahan's constant,
-#: from his notes "Computing a Real Cube Root" (1991).
+#: Added to a third of a positive double's bits, the bits of a first guess of its cube root,
+#: within 3.3 % over the whole normal range (the exponent divides by three; the constant
+#: restores its bias and centres the mantissa's error). The bias of Kahan's cube-root
+#: method: fdlibm's ``cbrt`` uses its high 32 bits, ``0x2A9F7893 = (1023 - 1023/3 -
+#: 0.0330624) 2^20``.
 _CBRT_BITS_BIAS = 0x2A9F7893782DA1CE
 #: Magnitudes outside this range :func:`real_cbrt` scales into it first: its iteration
 #: cubes the estimate, which must stay a normal double.
@@ -171,10 +172,10 @@ def _cbrt_normal(a):
 
 @njit(refcounts=False, inline="always")
 def real_cbrt(x):
-    """The real cube root of ``x``, within 3 ulp of the correctly rounded one (measured
-    over 20 000 values from 1e-280 to 1e280 in ``tests/test_poly.py``; ``pow(|x|, 1/3)``,
-    whose exponent is not exactly a third, is off by up to ~14 ulp there at ~3 times the
-    cost).
+    """The real cube root of ``x``, within 3 ulp of numpy's ``cbrt`` (``tests/test_poly.py``:
+    20 000 values from 1e-289 to 1e289 and 4000 beyond; ``pow(|x|, 1/3)``, whose exponent
+    is not exactly a third, is up to ~14 ulp off there, and ~2.8 times as slow: 18.5
+    against 6.5 ns in a compiled loop).
 
     :func:`_cbrt_normal` on ``|x|``; a magnitude outside :data:`_CBRT_RANGE` (subnormals
     included) is first scaled by ``2^(±999)``, exactly, and its root by ``2^(∓333)``.
@@ -197,9 +198,11 @@ def real_cbrt(x):
 def cardano_root_scalar(p, q, disc):
     """The real root of ``z^3 + p z + q`` where it has only one, that is where ``disc =
     q^2/4 + p^3/27 >= 0``: Cardano's ``z = u^(1/3) + v^(1/3)`` with ``u, v = -q/2 ±
-    sqrt(disc)``, written without cancellation. ``t``, the one of ``u``, ``v`` of larger
-    magnitude, loses nothing to rounding; the other cube root follows from the product
-    ``u^(1/3) v^(1/3) = -p/3`` (one cube root, :func:`real_cbrt`, instead of two)."""
+    sqrt(disc)``, with one cube root (:func:`real_cbrt`) instead of two: ``t``, the one of
+    ``u``, ``v`` of larger magnitude, is formed without cancellation, and the other cube
+    root follows from the product ``u^(1/3) v^(1/3) = -p/3``. (The sum itself still
+    cancels where the root is small beside ``sqrt(|p|/3)``; the callers polish the root
+    by Newton's method.)"""
     t = -q / 2.0 - math.copysign(math.sqrt(disc), q)
     a = real_cbrt(t)
     if a == 0.0:
