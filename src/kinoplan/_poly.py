@@ -15,12 +15,16 @@ import numpy as np
 from ._jit import bits_float, float_bits, njit
 
 __all__ = [
+    "biquadratic_candidate_scalar",
     "cardano_root_scalar",
     "depressed_quartic_candidates",
     "depressed_quartic_candidates_scalar",
     "ferrari_candidates_scalar",
+    "ferrari_four_scalar",
     "largest_cubic_root_scalar",
     "largest_real_cubic_root",
+    "nearly_biquadratic",
+    "nearly_biquadratic_scalar",
     "real_cbrt",
     "real_cubic_roots",
 ]
@@ -40,6 +44,10 @@ _CBRT_RANGE = (1e-290, 1e290)
 #: Newton steps that polish the fifth quartic candidate (from ``sqrt(-P)``, see
 #: :func:`depressed_quartic_candidates`); Ferrari's four get one each.
 BIQUADRATIC_NEWTON_STEPS = 4
+#: How nearly biquadratic a quartic must be for the solvers to try the fifth candidate
+#: (:func:`nearly_biquadratic`): ~13 times the largest ratio at which it was ever needed.
+BIQUADRATIC_CONDITION = 1e-5
+_BIQUADRATIC_CONDITION_2 = BIQUADRATIC_CONDITION * BIQUADRATIC_CONDITION
 
 
 def _depressed_cubic_real_roots(p: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -252,8 +260,18 @@ def depressed_quartic_candidates_scalar(P, Q, S):
 @njit(refcounts=False, inline="always")
 def ferrari_candidates_scalar(P, Q, S, y):
     """The five polished candidates of :func:`depressed_quartic_candidates_scalar`, given
-    ``y``, the largest root of its resolvent cubic. (A separate step so that two solves
-    can compute both resolvents first and overlap them,
+    ``y``, the largest root of its resolvent cubic: Ferrari's four
+    (:func:`ferrari_four_scalar`) and the biquadratic one
+    (:func:`biquadratic_candidate_scalar`)."""
+    x0, x1, x2, x3 = ferrari_four_scalar(P, Q, S, y)
+    return x0, x1, x2, x3, biquadratic_candidate_scalar(P, Q, S)
+
+
+@njit(refcounts=False, inline="always")
+def ferrari_four_scalar(P, Q, S, y):
+    """Ferrari's four polished candidates of :func:`depressed_quartic_candidates_scalar`,
+    given ``y``, the largest root of its resolvent cubic. (A separate step so that two
+    solves can compute both resolvents first and overlap them,
     :func:`~kinoplan.dynamics.double_integrator.solve_scalars_two`.)"""
     w = math.sqrt(max(2.0 * y - P, 0.0))
     h = math.sqrt(max(y * y - S, 0.0))
@@ -266,5 +284,31 @@ def ferrari_candidates_scalar(P, Q, S, y):
         _polish_quartic((w - d1) / 2.0, P, Q, S, 1),
         _polish_quartic((-w + d2) / 2.0, P, Q, S, 1),
         _polish_quartic((-w - d2) / 2.0, P, Q, S, 1),
-        _polish_quartic(math.sqrt(max(-P, 0.0)), P, Q, S, BIQUADRATIC_NEWTON_STEPS),
     )
+
+
+@njit(refcounts=False, inline="always")
+def biquadratic_candidate_scalar(P, Q, S):
+    """The fifth candidate: :data:`BIQUADRATIC_NEWTON_STEPS` Newton steps on the quartic
+    from ``sqrt(-P)``, the root of its biquadratic part (see
+    :func:`depressed_quartic_candidates`)."""
+    return _polish_quartic(math.sqrt(max(-P, 0.0)), P, Q, S, BIQUADRATIC_NEWTON_STEPS)
+
+
+def nearly_biquadratic(P, Q, S):
+    """Whether the quartic ``x^4 + P x^2 + Q x + S`` is so nearly biquadratic that
+    Ferrari's closed form may miss a root: ``|S| <= c P^2`` and ``Q^2 <= c^2 |P|^3`` with
+    ``c =`` :data:`BIQUADRATIC_CONDITION` (both ratios are free of units). Scalars or
+    arrays (elementwise); :func:`nearly_biquadratic_scalar` is the compiled form.
+
+    Only there do the solvers form and try the fifth candidate
+    (:func:`biquadratic_candidate_scalar`). Elsewhere it never beats Ferrari's best by the
+    solvers' margin: over 2 000 000 pairs of nearly equal moving states it won only
+    where the larger ratio was below ~8e-7, and never in 900 000 pairs of a grown planner
+    tree, whose ratios are all above 1e-4 (``tests/dynamics/test_double_integrator.py``
+    checks it). Skipping it there saves ~18 of ~90 ns of a paired solve.
+    """
+    return (abs(S) <= BIQUADRATIC_CONDITION * (P * P)) & (Q * Q <= _BIQUADRATIC_CONDITION_2 * (abs(P) * (P * P)))
+
+
+nearly_biquadratic_scalar = njit(refcounts=False, inline="always")(nearly_biquadratic)

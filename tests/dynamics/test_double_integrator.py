@@ -8,7 +8,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import kinoplan as kp
+from kinoplan._jit import njit
+from kinoplan._poly import BIQUADRATIC_CONDITION, depressed_quartic_candidates_scalar, nearly_biquadratic
 from kinoplan.dynamics.double_integrator import (
+    FIFTH_MARGIN,
+    _best_of_four,
+    _cost_at_scalar,
+    _equal_states,
+    _quartic_of,
     cost_at,
     cost_exceeds,
     solve_pair,
@@ -313,3 +320,64 @@ def test_cost_exceeds_is_true_only_where_the_solve_finds_the_cost_above_the_limi
     cost = np.array([solve_scalars(*row, r)[1] for row in plain])
     for f, share in ((1 / 1.1, 0.9), (0.5, 0.97)):
         assert np.mean([cost_exceeds(*row, r, c * f) for row, c in zip(plain, cost)]) > share, f
+
+
+@njit(cache=False)
+def _five_candidate_solves(steps, r, out):
+    """Per pair: the solve with the fifth candidate always tried (the rule before it was
+    limited to nearly biquadratic quartics) in out[:, 0:2], whether the fifth won there in
+    out[:, 2], and the solver's own answer in out[:, 3:5]."""
+    for i in range(steps.shape[0]):
+        dpx, dpy, v0x, v0y, v1x, v1y = steps[i]
+        a, P, Q, S = _quartic_of(dpx, dpy, v0x, v0y, v1x, v1y, r)
+        x0_, x1_, x2_, x3_, x4_ = depressed_quartic_candidates_scalar(P, Q, S)
+        tau, c = _best_of_four(dpx, dpy, v0x, v0y, v1x, v1y, r, x0_, x1_, x2_, x3_)
+        c5 = _cost_at_scalar(dpx, dpy, v0x, v0y, v1x, v1y, x4_, r)
+        won = c5 < c * (1.0 - FIFTH_MARGIN)
+        out[i, 0] = x4_ if won else tau
+        out[i, 1] = c5 if won else c
+        out[i, 2] = won and not _equal_states(a, v0x, v0y, v1x, v1y)
+        out[i, 3], out[i, 4] = solve_scalars(dpx, dpy, v0x, v0y, v1x, v1y, r)
+        if _equal_states(a, v0x, v0y, v1x, v1y):
+            out[i, 0], out[i, 1] = 0.0, 0.0
+
+
+@pytest.mark.parametrize("r", [0.02, 0.5, 2.0])
+def test_the_fifth_candidate_is_needed_only_where_the_quartic_is_nearly_biquadratic(r):
+    """The solvers try the fifth quartic candidate only where nearly_biquadratic holds.
+    Over 600 000 pairs of nearly equal moving states (steps from 1e-12 to 10 m, velocity
+    differences up to 1000 times the step) and the parity pairs, trying it everywhere
+    gives bit for bit the same (tau*, c*), and where it wins the quartic is nearly
+    biquadratic, by a margin: its larger ratio stays below a tenth of the threshold."""
+    rng = np.random.default_rng(int(r * 1000) + 3)
+    n = 200_000
+    v = rng.uniform(-3.0, 3.0, (n, 2))
+    scale = 10.0 ** rng.uniform(-12.0, 1.0, (n, 1))
+    dp = rng.standard_normal((n, 2)) * scale
+    w = v + rng.standard_normal((n, 2)) * scale * 10.0 ** rng.uniform(-3.0, 3.0, (n, 1))
+    x0, x1 = _parity_pairs(rng, 4000)
+    steps = np.concatenate(
+        [np.concatenate([dp, v, w], axis=1), np.concatenate([x1[:, :2] - x0[:, :2], x0[:, 2:], x1[:, 2:]], axis=1)]
+    )
+    out = np.empty((steps.shape[0], 5))
+    _five_candidate_solves(steps, r, out)
+    assert out[:, 3:5].tobytes() == out[:, 0:2].tobytes()
+    won = out[:, 2] > 0.0
+    assert won.sum() > 500  # the case the fifth candidate exists for occurs
+    P = -4.0 * r * (steps[:, 2] ** 2 + steps[:, 3] ** 2 + steps[:, 2] * steps[:, 4] + steps[:, 3] * steps[:, 5])
+    P = P - 4.0 * r * (steps[:, 4] ** 2 + steps[:, 5] ** 2)
+    Q = 24.0 * r * (steps[:, 0] * (steps[:, 2] + steps[:, 4]) + steps[:, 1] * (steps[:, 3] + steps[:, 5]))
+    S = -36.0 * r * (steps[:, 0] ** 2 + steps[:, 1] ** 2)
+    with np.errstate(divide="ignore", invalid="ignore"):  # P = 0 at rest
+        ratio = np.maximum(np.abs(S) / P**2, np.abs(Q) / np.abs(P) ** 1.5)
+    assert np.all(nearly_biquadratic(P[won], Q[won], S[won]))
+    assert np.max(ratio[won]) < 0.1 * BIQUADRATIC_CONDITION
+    # And the test does cut: pairs of states across a field (18 m x 12 m, up to 3 m/s)
+    # hardly ever form the fifth candidate.
+    p0, p1 = rng.uniform((-9.0, -6.0), (9.0, 6.0), (2, 20_000, 2))
+    u0, u1 = rng.uniform(-3.0, 3.0, (2, 20_000, 2))
+    d = p1 - p0
+    P = -4.0 * r * (np.sum(u0 * u0, axis=1) + np.sum(u0 * u1, axis=1) + np.sum(u1 * u1, axis=1))
+    Q = 24.0 * r * np.sum(d * (u0 + u1), axis=1)
+    S = -36.0 * r * np.sum(d * d, axis=1)
+    assert np.mean(nearly_biquadratic(P, Q, S)) < 0.01

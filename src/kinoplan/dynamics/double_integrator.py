@@ -31,10 +31,12 @@ import numpy as np
 
 from .._jit import njit
 from .._poly import (
+    biquadratic_candidate_scalar,
     depressed_quartic_candidates,
-    depressed_quartic_candidates_scalar,
-    ferrari_candidates_scalar,
+    ferrari_four_scalar,
     largest_cubic_root_scalar,
+    nearly_biquadratic,
+    nearly_biquadratic_scalar,
 )
 from .._validation import as_array, as_states, describe, finite_float, positive_float
 from ..errors import InvalidInputError
@@ -88,7 +90,8 @@ def solve_tau(x0: np.ndarray, x1: np.ndarray, r: float) -> tuple[np.ndarray, np.
     ``c(tau)`` itself grows without bound as ``tau -> 0+``). Never NaN for finite input.
     """
     (_, _, v0x, v0y, v1x, v1y), a, b, q = _invariants(x0, x1)
-    five = depressed_quartic_candidates(-4.0 * r * q, 24.0 * r * b, -36.0 * r * a)
+    P, Q, S = -4.0 * r * q, 24.0 * r * b, -36.0 * r * a
+    five = depressed_quartic_candidates(P, Q, S)
     cand = five[..., :4]
     # Rank Ferrari's candidates with the expanded form (cheap; its cancellation cannot
     # change which root is best by more than rounding), then evaluate the winner in e-form.
@@ -102,9 +105,10 @@ def solve_tau(x0: np.ndarray, x1: np.ndarray, r: float) -> tuple[np.ndarray, np.
     zero = (a == 0.0) & (v0x == v1x) & (v0y == v1y)
     tau = np.where(zero, 0.0, tau)
     cost = cost_at(x0, x1, tau, r)
-    # The fifth candidate (see depressed_quartic_candidates) wins only by more than rounding.
+    # The fifth candidate (see depressed_quartic_candidates) is tried where the quartic is
+    # nearly biquadratic, and wins only by more than rounding.
     cost5 = cost_at(x0, x1, five[..., 4], r)
-    better = ~zero & (cost5 < cost * (1.0 - FIFTH_MARGIN))
+    better = ~zero & nearly_biquadratic(P, Q, S) & (cost5 < cost * (1.0 - FIFTH_MARGIN))
     return np.where(better, five[..., 4], tau), np.where(better, cost5, cost)
 
 
@@ -150,8 +154,10 @@ def solve_scalars(dpx, dpy, v0x, v0y, v1x, v1y, r):
     a, P, Q, S = _quartic_of(dpx, dpy, v0x, v0y, v1x, v1y, r)
     if _equal_states(a, v0x, v0y, v1x, v1y):
         return 0.0, 0.0
-    x0_, x1_, x2_, x3_, x4_ = depressed_quartic_candidates_scalar(P, Q, S)
-    return _best_candidate(dpx, dpy, v0x, v0y, v1x, v1y, r, x0_, x1_, x2_, x3_, x4_)
+    y = largest_cubic_root_scalar(-P / 2.0, -S, P * S / 2.0 - Q * Q / 8.0)
+    x0_, x1_, x2_, x3_ = ferrari_four_scalar(P, Q, S, y)
+    tau, c = _best_of_four(dpx, dpy, v0x, v0y, v1x, v1y, r, x0_, x1_, x2_, x3_)
+    return _with_fifth(dpx, dpy, v0x, v0y, v1x, v1y, r, P, Q, S, tau, c)
 
 
 @njit(refcounts=False)
@@ -169,10 +175,12 @@ def solve_scalars_two(dpx, dpy, v0x, v0y, v1x, v1y, ex, ey, w0x, w0y, w1x, w1y, 
     a2, P2, Q2, S2 = _quartic_of(ex, ey, w0x, w0y, w1x, w1y, r)
     y1 = largest_cubic_root_scalar(-P1 / 2.0, -S1, P1 * S1 / 2.0 - Q1 * Q1 / 8.0)
     y2 = largest_cubic_root_scalar(-P2 / 2.0, -S2, P2 * S2 / 2.0 - Q2 * Q2 / 8.0)
-    p0, p1, p2, p3, p4 = ferrari_candidates_scalar(P1, Q1, S1, y1)
-    q0, q1, q2, q3, q4 = ferrari_candidates_scalar(P2, Q2, S2, y2)
-    tau1, c1 = _best_candidate(dpx, dpy, v0x, v0y, v1x, v1y, r, p0, p1, p2, p3, p4)
-    tau2, c2 = _best_candidate(ex, ey, w0x, w0y, w1x, w1y, r, q0, q1, q2, q3, q4)
+    p0, p1, p2, p3 = ferrari_four_scalar(P1, Q1, S1, y1)
+    q0, q1, q2, q3 = ferrari_four_scalar(P2, Q2, S2, y2)
+    tau1, c1 = _best_of_four(dpx, dpy, v0x, v0y, v1x, v1y, r, p0, p1, p2, p3)
+    tau2, c2 = _best_of_four(ex, ey, w0x, w0y, w1x, w1y, r, q0, q1, q2, q3)
+    tau1, c1 = _with_fifth(dpx, dpy, v0x, v0y, v1x, v1y, r, P1, Q1, S1, tau1, c1)
+    tau2, c2 = _with_fifth(ex, ey, w0x, w0y, w1x, w1y, r, P2, Q2, S2, tau2, c2)
     if _equal_states(a1, v0x, v0y, v1x, v1y):  # (solved anyway, then set)
         tau1, c1 = 0.0, 0.0
     if _equal_states(a2, w0x, w0y, w1x, w1y):
@@ -298,9 +306,8 @@ def _quartic_of(dpx, dpy, v0x, v0y, v1x, v1y, r):
 
 
 @njit(refcounts=False, inline="always")
-def _best_candidate(dpx, dpy, v0x, v0y, v1x, v1y, r, x0_, x1_, x2_, x3_, x4_):
-    """The cheapest of Ferrari's four candidates, or the fifth (Newton from the
-    biquadratic root) where it beats them by :data:`FIFTH_MARGIN`: ``(tau*, c*)``."""
+def _best_of_four(dpx, dpy, v0x, v0y, v1x, v1y, r, x0_, x1_, x2_, x3_):
+    """The cheapest of Ferrari's four candidates: ``(tau, c(tau))``."""
     best_tau = 0.0
     best_cost = math.inf
     for x in (x0_, x1_, x2_, x3_):
@@ -308,10 +315,21 @@ def _best_candidate(dpx, dpy, v0x, v0y, v1x, v1y, r, x0_, x1_, x2_, x3_, x4_):
         if c < best_cost:
             best_cost = c
             best_tau = x
-    c = _cost_at_scalar(dpx, dpy, v0x, v0y, v1x, v1y, x4_, r)
-    if c < best_cost * (1.0 - FIFTH_MARGIN):
-        return x4_, c
     return best_tau, best_cost
+
+
+@njit(refcounts=False, inline="always")
+def _with_fifth(dpx, dpy, v0x, v0y, v1x, v1y, r, P, Q, S, tau, cost):
+    """Ferrari's best ``(tau, cost)``, or the fifth candidate where the quartic is nearly
+    biquadratic (:func:`~kinoplan._poly.nearly_biquadratic`) and the fifth beats it by
+    :data:`FIFTH_MARGIN`: ``(tau*, c*)``."""
+    if not nearly_biquadratic_scalar(P, Q, S):
+        return tau, cost
+    x4 = biquadratic_candidate_scalar(P, Q, S)
+    c = _cost_at_scalar(dpx, dpy, v0x, v0y, v1x, v1y, x4, r)
+    if c < cost * (1.0 - FIFTH_MARGIN):
+        return x4, c
+    return tau, cost
 
 
 # Inputs whose natural time scale lies outside [2^-_SCALE_BAND, 2^_SCALE_BAND] s are solved on
