@@ -143,7 +143,8 @@ def depressed_quartic_candidates(P: np.ndarray, Q: np.ndarray, S: np.ndarray) ->
     (the root of the biquadratic limit ``Q, S -> 0``), catches what the closed form loses
     when the resolvent's root is ill-conditioned there (nearly equal moving states:
     ``Q`` and ``S`` tiny, the roots near 0 and ``±sqrt(-P)``; the closed form was then off
-    by up to 1e-2 and the minimum cost by up to 40 %).
+    by up to 1e-2 and the minimum cost by up to 40 %). The solvers try it only there
+    (:func:`nearly_biquadratic`).
     """
     y = largest_real_cubic_root(-P / 2.0, -S, P * S / 2.0 - Q * Q / 8.0)
     w = np.sqrt(np.maximum(2.0 * y - P, 0.0))
