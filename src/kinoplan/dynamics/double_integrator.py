@@ -169,7 +169,8 @@ def solve_scalars_two(dpx, dpy, v0x, v0y, v1x, v1y, ex, ey, w0x, w0y, w1x, w1y, 
     The steps of the two solves alternate (both resolvent cubics, then both sets of
     candidates, then both choices), so the processor overlaps the two chains of dependent
     operations that bound one solve (~110 ns): ~88 ns per solve, measured over 300 000
-    pairs of a grown tree.
+    pairs of a grown tree; ~76 ns since the cube roots left ``pow`` and the fifth candidate
+    is formed only where the quartic is nearly biquadratic (25 December).
     """
     a1, P1, Q1, S1 = _quartic_of(dpx, dpy, v0x, v0y, v1x, v1y, r)
     a2, P2, Q2, S2 = _quartic_of(ex, ey, w0x, w0y, w1x, w1y, r)
