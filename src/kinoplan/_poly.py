@@ -27,6 +27,7 @@ __all__ = [
     "nearly_biquadratic_scalar",
     "real_cbrt",
     "real_cubic_roots",
+    "resolvent_root_scalar",
 ]
 
 _TWO_PI_3 = 2.0 * np.pi / 3.0
@@ -255,7 +256,15 @@ def _polish_quartic(x, P, Q, S, steps):
 def depressed_quartic_candidates_scalar(P, Q, S):
     """:func:`depressed_quartic_candidates` for one quartic ``x^4 + P x^2 + Q x + S``
     (compiled): the five candidates, each polished by Newton steps."""
-    return ferrari_candidates_scalar(P, Q, S, largest_cubic_root_scalar(-P / 2.0, -S, P * S / 2.0 - Q * Q / 8.0))
+    return ferrari_candidates_scalar(P, Q, S, resolvent_root_scalar(P, Q, S))
+
+
+@njit(refcounts=False, inline="always")
+def resolvent_root_scalar(P, Q, S):
+    """``y``, the largest root of the resolvent cubic ``y^3 - (P/2) y^2 - S y + (P S / 2 -
+    Q^2 / 8)`` of ``x^4 + P x^2 + Q x + S`` (:func:`depressed_quartic_candidates`), the
+    input of :func:`ferrari_four_scalar`."""
+    return largest_cubic_root_scalar(-P / 2.0, -S, P * S / 2.0 - Q * Q / 8.0)
 
 
 @njit(refcounts=False, inline="always")

@@ -342,6 +342,13 @@ def _five_candidate_solves(steps, r, out):
             out[i, 0], out[i, 1] = 0.0, 0.0
 
 
+def _quartic_coefficients(steps, r):
+    """``(P, Q, S)`` of the stationarity quartic for rows ``(Δp, v0, v1)`` of ``steps``."""
+    dp, v0, v1 = steps[:, :2], steps[:, 2:4], steps[:, 4:]
+    q = np.sum(v0 * v0, axis=1) + np.sum(v0 * v1, axis=1) + np.sum(v1 * v1, axis=1)
+    return -4.0 * r * q, 24.0 * r * np.sum(dp * (v0 + v1), axis=1), -36.0 * r * np.sum(dp * dp, axis=1)
+
+
 @pytest.mark.parametrize("r", [0.02, 0.5, 2.0])
 def test_the_fifth_candidate_is_needed_only_where_the_quartic_is_nearly_biquadratic(r):
     """The solvers try the fifth quartic candidate only where nearly_biquadratic holds.
@@ -364,10 +371,7 @@ def test_the_fifth_candidate_is_needed_only_where_the_quartic_is_nearly_biquadra
     assert out[:, 3:5].tobytes() == out[:, 0:2].tobytes()
     won = out[:, 2] > 0.0
     assert won.sum() > 500  # the case the fifth candidate exists for occurs
-    P = -4.0 * r * (steps[:, 2] ** 2 + steps[:, 3] ** 2 + steps[:, 2] * steps[:, 4] + steps[:, 3] * steps[:, 5])
-    P = P - 4.0 * r * (steps[:, 4] ** 2 + steps[:, 5] ** 2)
-    Q = 24.0 * r * (steps[:, 0] * (steps[:, 2] + steps[:, 4]) + steps[:, 1] * (steps[:, 3] + steps[:, 5]))
-    S = -36.0 * r * (steps[:, 0] ** 2 + steps[:, 1] ** 2)
+    P, Q, S = _quartic_coefficients(steps, r)
     with np.errstate(divide="ignore", invalid="ignore"):  # P = 0 at rest
         ratio = np.maximum(np.abs(S) / P**2, np.abs(Q) / np.abs(P) ** 1.5)
     assert np.all(nearly_biquadratic(P[won], Q[won], S[won]))
@@ -376,8 +380,4 @@ def test_the_fifth_candidate_is_needed_only_where_the_quartic_is_nearly_biquadra
     # hardly ever form the fifth candidate.
     p0, p1 = rng.uniform((-9.0, -6.0), (9.0, 6.0), (2, 20_000, 2))
     u0, u1 = rng.uniform(-3.0, 3.0, (2, 20_000, 2))
-    d = p1 - p0
-    P = -4.0 * r * (np.sum(u0 * u0, axis=1) + np.sum(u0 * u1, axis=1) + np.sum(u1 * u1, axis=1))
-    Q = 24.0 * r * np.sum(d * (u0 + u1), axis=1)
-    S = -36.0 * r * np.sum(d * d, axis=1)
-    assert np.mean(nearly_biquadratic(P, Q, S)) < 0.01
+    assert np.mean(nearly_biquadratic(*_quartic_coefficients(np.concatenate([p1 - p0, u0, u1], axis=1), r))) < 0.01

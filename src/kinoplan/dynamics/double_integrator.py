@@ -34,9 +34,9 @@ from .._poly import (
     biquadratic_candidate_scalar,
     depressed_quartic_candidates,
     ferrari_four_scalar,
-    largest_cubic_root_scalar,
     nearly_biquadratic,
     nearly_biquadratic_scalar,
+    resolvent_root_scalar,
 )
 from .._validation import as_array, as_states, describe, finite_float, positive_float
 from ..errors import InvalidInputError
@@ -154,7 +154,7 @@ def solve_scalars(dpx, dpy, v0x, v0y, v1x, v1y, r):
     a, P, Q, S = _quartic_of(dpx, dpy, v0x, v0y, v1x, v1y, r)
     if _equal_states(a, v0x, v0y, v1x, v1y):
         return 0.0, 0.0
-    y = largest_cubic_root_scalar(-P / 2.0, -S, P * S / 2.0 - Q * Q / 8.0)
+    y = resolvent_root_scalar(P, Q, S)
     x0_, x1_, x2_, x3_ = ferrari_four_scalar(P, Q, S, y)
     tau, c = _best_of_four(dpx, dpy, v0x, v0y, v1x, v1y, r, x0_, x1_, x2_, x3_)
     return _with_fifth(dpx, dpy, v0x, v0y, v1x, v1y, r, P, Q, S, tau, c)
@@ -174,8 +174,8 @@ def solve_scalars_two(dpx, dpy, v0x, v0y, v1x, v1y, ex, ey, w0x, w0y, w1x, w1y, 
     """
     a1, P1, Q1, S1 = _quartic_of(dpx, dpy, v0x, v0y, v1x, v1y, r)
     a2, P2, Q2, S2 = _quartic_of(ex, ey, w0x, w0y, w1x, w1y, r)
-    y1 = largest_cubic_root_scalar(-P1 / 2.0, -S1, P1 * S1 / 2.0 - Q1 * Q1 / 8.0)
-    y2 = largest_cubic_root_scalar(-P2 / 2.0, -S2, P2 * S2 / 2.0 - Q2 * Q2 / 8.0)
+    y1 = resolvent_root_scalar(P1, Q1, S1)
+    y2 = resolvent_root_scalar(P2, Q2, S2)
     p0, p1, p2, p3 = ferrari_four_scalar(P1, Q1, S1, y1)
     q0, q1, q2, q3 = ferrari_four_scalar(P2, Q2, S2, y2)
     tau1, c1 = _best_of_four(dpx, dpy, v0x, v0y, v1x, v1y, r, p0, p1, p2, p3)
