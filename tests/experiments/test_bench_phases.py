@@ -49,6 +49,11 @@ def test_growth_line_and_json(profile):
     # k(n) = ceil(4 ln(n + 1)), averaged over the growth to 60 and to 150 nodes.
     mean_k = [np.mean(np.ceil(4.0 * np.log(np.arange(2, n + 2)))) for n in (60, 150)]
     assert g["mean_k"] == pytest.approx(mean_k[1] / mean_k[0])
+    # Pair by pair too: one seed, two rounds, each growing both sizes.
+    per_round = [{r: us for r, _, us in row["us_per_node_rounds"]} for row in (first, last)]
+    assert sorted(per_round[0]) == sorted(per_round[1]) == [0, 1]
+    assert g["per_node_paired"]["pairs"] == 2
+    assert g["per_node_paired"]["median"] == pytest.approx(np.mean([per_round[1][r] / per_round[0][r] for r in (0, 1)]))
     assert json.loads((out / "phases.json").read_text()) == res
 
 

@@ -63,3 +63,23 @@ def test_scaling_rows_keep_each_seeds_fastest_round_with_the_sizes_interleaved(m
     # Per seed the fastest round: size 10 -> 4 and 6 (median 5), size 100 -> 50 and 40 (45).
     assert [r["time_ms_median"] for r in rows] == [5.0, 45.0]
     assert [r["solves_per_node"] for r in rows] == [3.0, 3.0]
+    # Every plan is kept by round and seed, and the growth between sizes is also taken
+    # pair by pair (one seed's two sizes in one round), not only between each size's
+    # fastest plans: here the pairs grow x1, x1, x1.5 and x2/3 per node (median 1), the
+    # fastest plans x0.9.
+    assert sorted(rows[0]["us_per_node_rounds"]) == [[0, 0, 500.0], [0, 1, 700.0], [1, 0, 400.0], [1, 1, 600.0]]
+    growth = bench_planner.scaling_growth(rows, 10, 100)
+    assert growth["fastest"] == pytest.approx(0.9)
+    assert growth["paired"]["pairs"] == 4
+    assert growth["paired"]["median"] == pytest.approx(1.0)
+    assert (growth["paired"]["q1"], growth["paired"]["q3"]) == pytest.approx((11 / 12, 1.125))
+    assert bench_planner.scaling_growth(rows, 10, 1000) is None
+
+
+def test_paired_growth_pairs_only_plans_of_one_round_and_seed():
+    # Round 0 ran slow for both sizes, round 1 fast: each pair grows x2, while pairing
+    # round 0's small plan with round 1's large one would give x4/3 or x3.
+    per_node = {(0, 7, 10): 3.0, (0, 7, 100): 6.0, (1, 7, 10): 1.0, (1, 7, 100): 2.0, (2, 7, 10): 5.0}
+    got = bench_planner.paired_growth(per_node, 10, 100)
+    assert got == {"median": 2.0, "q1": 2.0, "q3": 2.0, "pairs": 2}  # round 2 has no large plan
+    assert bench_planner.paired_growth({(0, 0, 10): 1.0}, 10, 100) is None

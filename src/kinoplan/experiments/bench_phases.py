@@ -35,7 +35,15 @@ import numpy as np
 
 import kinoplan as kp
 from kinoplan._jit import stamp
-from kinoplan.experiments.bench_planner import SCALING_ROUNDS, _grow_tree, _grown_run, _mean_k, fastest_rounds, scenario
+from kinoplan.experiments.bench_planner import (
+    SCALING_ROUNDS,
+    _grow_tree,
+    _grown_run,
+    _mean_k,
+    fastest_rounds,
+    paired_growth,
+    scenario,
+)
 from kinoplan.planning import _kernels as K
 
 __all__ = ["PHASE_NAMES", "SIZES", "run"]
@@ -121,7 +129,8 @@ def _child(sizes, seeds, progress: bool, rounds: int = SCALING_ROUNDS) -> dict:
         return per_node, (per_node, _phases_per_node(run.kt.counters, ticks_per_us, wall_us, nodes))
 
     bar = tqdm(total=rounds * len(sizes) * len(seeds), desc="bench phases", disable=not progress, unit="plan")
-    best = fastest_rounds(sizes, seeds, rounds, measure, bar)
+    times: dict = {}
+    best = fastest_rounds(sizes, seeds, rounds, measure, bar, times)
     bar.close()
     rows = []
     for n in sizes:
@@ -131,6 +140,8 @@ def _child(sizes, seeds, progress: bool, rounds: int = SCALING_ROUNDS) -> dict:
                 "tree_size": n,
                 "us_per_node": float(np.mean([wall for wall, _ in kept])),
                 "phases_us_per_node": {name: float(np.mean([p[name] for _, p in kept])) for name in PHASE_NAMES},
+                # every growth's wall time per node as [round, seed, us] (for paired_growth)
+                "us_per_node_rounds": [[r, seed, t] for (r, seed, m), t in times.items() if m == n],
             }
         )
     return {"compile_s": compile_s, "ticks_per_us": ticks_per_us, "seeds": list(seeds), "rounds": rounds, "rows": rows}
@@ -144,10 +155,12 @@ def _growth(rows, neighbor_factor: float) -> dict:
         return sum(row["phases_us_per_node"][name] for name in names)
 
     mean_k = _mean_k((first["tree_size"], last["tree_size"]), neighbor_factor)
+    per_node = {(r, seed, row["tree_size"]): us for row in (first, last) for r, seed, us in row["us_per_node_rounds"]}
     return {
         "from": first["tree_size"],
         "to": last["tree_size"],
         "per_node": last["us_per_node"] / first["us_per_node"],
+        "per_node_paired": paired_growth(per_node, first["tree_size"], last["tree_size"]),
         "without_preparation": (last["us_per_node"] - total(last, PREPARATION))
         / (first["us_per_node"] - total(first, PREPARATION)),
         "preparation": total(last, PREPARATION) / total(first, PREPARATION),
@@ -165,8 +178,15 @@ def _print_table(res: dict) -> None:
     print(f"  {'plan (wall)':<30s}" + "".join(f"{r['us_per_node']:12.2f}" for r in rows))
     g = res.get("growth")
     if g:
+        paired = g["per_node_paired"]
+        if paired is not None:
+            print(
+                f"from {g['from']} to {g['to']} nodes, per node plan by plan: x{paired['median']:.2f} "
+                f"(median of {paired['pairs']} pairs grown in one round, "
+                f"quartiles {paired['q1']:.2f}-{paired['q3']:.2f})"
+            )
         print(
-            f"from {g['from']} to {g['to']} nodes, per node: x{g['per_node']:.2f} in all; "
+            f"from {g['from']} to {g['to']} nodes, per node between the fastest: x{g['per_node']:.2f} in all; "
             f"x{g['without_preparation']:.2f} without the preparation (a neighbour search that cost nothing); "
             f"the preparation x{g['preparation']:.2f}, the walks x{g['walks']:.2f}, the mean k x{g['mean_k']:.2f}"
         )

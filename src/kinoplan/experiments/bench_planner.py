@@ -15,7 +15,9 @@ queries by the linear bound pass and by the block index (what ``INDEX_MIN_NODES`
 chosen from).
 Times are wall clock on one core, including the Python driver; the growth sweep keeps
 the fastest of two identical runs of each (deterministic) plan, the scaling rows the
-fastest of :data:`SCALING_ROUNDS` rounds that plan every size in turn.
+fastest of :data:`SCALING_ROUNDS` rounds that plan every size in turn. The growth of the
+time per node from 1000 to 10 000 nodes is also taken pair by pair, each seed's two sizes
+from one round (:func:`paired_growth`).
 """
 
 from __future__ import annotations
@@ -251,19 +253,45 @@ def _mean_k(sizes, neighbor_factor: float) -> dict:
 SCALING_ROUNDS = 2
 
 
-def fastest_rounds(sizes, seeds, rounds: int, measure, bar) -> dict:
+def fastest_rounds(sizes, seeds, rounds: int, measure, bar, times: dict | None = None) -> dict:
     """``measure(n, seed) -> (time, result)`` for every size and seed, ``rounds`` times,
     each round measuring every size in turn seed by seed (so a drift of the machine's
-    speed reaches all sizes alike); per ``(n, seed)`` the result of the fastest round."""
+    speed reaches all sizes alike); per ``(n, seed)`` the result of the fastest round.
+    ``times``, if given, gets every measurement as ``times[round, seed, n] = time`` (for
+    :func:`paired_growth`)."""
     best: dict = {}
-    for _ in range(rounds):
+    for r in range(rounds):
         for seed in seeds:
             for n in sizes:
                 t, result = measure(n, seed)
+                if times is not None:
+                    times[r, seed, n] = t
                 if (n, seed) not in best or t < best[n, seed][0]:
                     best[n, seed] = (t, result)
                 bar.update()
     return {key: result for key, (_, result) in best.items()}
+
+
+def paired_growth(per_node: dict, small: int, large: int) -> dict | None:
+    """How the time per node grows from ``small`` to ``large`` nodes, pair by pair:
+    ``per_node[round, seed, n]`` (time per node, as :func:`fastest_rounds` records it,
+    divided by ``n``) gives one ratio per round and seed, from two plans made a fraction
+    of a second apart, at one speed of the machine. Their median and quartiles, and how
+    many; ``None`` without such pairs.
+
+    Each size's fastest plan (the scaling rows) can come from different minutes, and on a
+    processor that moves between speed levels (this project's CI machine: up to ~1.7x,
+    minute to minute) their ratio then measures the machine: one run of ``bench planner``
+    gave x1.61 between the fastest plans where pairs gave x1.92 (quartiles 1.90-1.93)."""
+    ratios = [
+        per_node[r, seed, large] / per_node[r, seed, small]
+        for (r, seed, n) in per_node
+        if n == small and (r, seed, large) in per_node and per_node[r, seed, small] > 0
+    ]
+    if not ratios:
+        return None
+    q1, median, q3 = np.percentile(ratios, [25, 50, 75])
+    return {"median": float(median), "q1": float(q1), "q3": float(q3), "pairs": len(ratios)}
 
 
 def _scaling(sizes, runs: int, bar, rounds: int = SCALING_ROUNDS) -> list:
@@ -279,7 +307,8 @@ def _scaling(sizes, runs: int, bar, rounds: int = SCALING_ROUNDS) -> list:
         stats = _plan(1000 + seed, dataclasses.replace(base, tree_size=n)).stats
         return stats.compute_time_ms, (stats.compute_time_ms, stats.exact_solves / n)
 
-    best = fastest_rounds(sizes, range(runs), rounds, measure, bar)
+    times: dict = {}
+    best = fastest_rounds(sizes, range(runs), rounds, measure, bar, times)
     rows = []
     for n in sizes:
         ms, solves = zip(*(best[n, seed] for seed in range(runs)), strict=True)
@@ -291,9 +320,28 @@ def _scaling(sizes, runs: int, bar, rounds: int = SCALING_ROUNDS) -> list:
                 "us_per_node": 1e3 * median / n,
                 "solves_per_node": float(np.mean(solves)),  # (deterministic: the same each round)
                 "mean_k": mean_k[n],
+                # every plan's time per node as [round, seed, us] (for paired_growth)
+                "us_per_node_rounds": [[r, seed, 1e3 * t / n] for (r, seed, m), t in times.items() if m == n],
             }
         )
     return rows
+
+
+def scaling_growth(rows, small: int, large: int) -> dict | None:
+    """The growth of the time per node from ``small`` to ``large`` nodes in :func:`_scaling`'s
+    rows: between the sizes' fastest plans (``fastest``), pair by pair (``paired``,
+    :func:`paired_growth`), and the mean ``k``'s; ``None`` unless both sizes were planned."""
+    by_size = {row["tree_size"]: row for row in rows}
+    if small not in by_size or large not in by_size:
+        return None
+    per_node = {(r, seed, row["tree_size"]): us for row in rows for r, seed, us in row["us_per_node_rounds"]}
+    return {
+        "from": small,
+        "to": large,
+        "fastest": by_size[large]["us_per_node"] / by_size[small]["us_per_node"],
+        "paired": paired_growth(per_node, small, large),
+        "mean_k": by_size[large]["mean_k"] / by_size[small]["mean_k"],
+    }
 
 
 def run(out_dir, quick: bool = False, progress: bool = True, rounds: int | None = None) -> dict:
@@ -452,6 +500,7 @@ def run(out_dir, quick: bool = False, progress: bool = True, rounds: int | None 
         "effects": effects,
         "scaling": scaling,
         "scaling_rounds": rounds,
+        "scaling_growth": scaling_growth(scaling, 1000, 10000),
         "edge_check": edge_check,
         "neighbour_queries": queries,
         "first_plan": first_plan,
@@ -497,14 +546,14 @@ def run(out_dir, quick: bool = False, progress: bool = True, rounds: int | None 
     for row in scaling:
         ms, us, solves = row["time_ms_median"], row["us_per_node"], row["solves_per_node"]
         print(f"{row['tree_size']:>6} {ms:10.2f} {us:8.1f} {solves:8.1f} {row['mean_k']:8.1f}")
-    by_size = {row["tree_size"]: row for row in scaling}
-    if 1000 in by_size and 10000 in by_size:
-        small, large = by_size[1000], by_size[10000]
-        per_node = large["us_per_node"] / small["us_per_node"]
-        k_growth = large["mean_k"] / small["mean_k"]
+    between = data["scaling_growth"]
+    if between is not None and between["paired"] is not None:
+        paired, k_growth = between["paired"], between["mean_k"]
         print(
-            f"time per node 1000 -> 10000 nodes: x{per_node:.2f} (mean k x{k_growth:.2f}; "
-            f"per node and neighbour x{per_node / k_growth:.2f})"
+            f"time per node {between['from']} -> {between['to']} nodes: x{paired['median']:.2f} plan by plan "
+            f"(median of {paired['pairs']} pairs, each seed's two sizes planned in one round, quartiles "
+            f"{paired['q1']:.2f}-{paired['q3']:.2f}); x{between['fastest']:.2f} between the sizes' fastest plans; "
+            f"mean k x{k_growth:.2f}, so per node and neighbour x{paired['median'] / k_growth:.2f}"
         )
     print(
         "\nneighbour queries, one iteration's two (CPU, one core): nodes, linear us, index us, "
