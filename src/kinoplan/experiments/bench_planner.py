@@ -282,7 +282,7 @@ def paired_growth(per_node: dict, small: int, large: int) -> dict | None:
     Each size's fastest plan (the scaling rows) can come from different minutes, and on a
     processor that moves between speed levels (this project's CI machine: up to ~1.7x,
     minute to minute) their ratio then measures the machine: one run of ``bench planner``
-    gave x1.61 between the fastest plans where pairs gave x1.92 (quartiles 1.90-1.93)."""
+    gave x1.61 between the fastest plans where the same planner gives x1.84-1.86 in pairs."""
     ratios = [
         per_node[r, seed, large] / per_node[r, seed, small]
         for (r, seed, n) in per_node
