@@ -78,7 +78,7 @@ def test_scaling_rows_keep_each_seeds_fastest_round_with_the_sizes_interleaved(m
 
 def test_paired_growth_pairs_only_plans_of_one_round_and_seed():
     # Round 0 ran slow for both sizes, round 1 fast: each pair grows x2, while pairing
-    # round 0's small plan with round 1's large one would give x4/3 or x3.
+    # one round's small plan with the other's large one would give x2/3 or x6.
     per_node = {(0, 7, 10): 3.0, (0, 7, 100): 6.0, (1, 7, 10): 1.0, (1, 7, 100): 2.0, (2, 7, 10): 5.0}
     got = bench_planner.paired_growth(per_node, 10, 100)
     assert got == {"median": 2.0, "q1": 2.0, "q3": 2.0, "pairs": 2}  # round 2 has no large plan

@@ -274,13 +274,13 @@ def fastest_rounds(sizes, seeds, rounds: int, measure, bar, times: dict | None =
 
 def paired_growth(per_node: dict, small: int, large: int) -> dict | None:
     """How the time per node grows from ``small`` to ``large`` nodes, pair by pair:
-    ``per_node[round, seed, n]`` (time per node, as :func:`fastest_rounds` records it,
-    divided by ``n``) gives one ratio per round and seed, from two plans made a fraction
-    of a second apart, at one speed of the machine. Their median and quartiles, and how
-    many; ``None`` without such pairs.
+    ``per_node[round, seed, n]``, each plan's time per node by round and seed (the times
+    :func:`fastest_rounds` records), gives one ratio per round and seed, from two plans
+    made a fraction of a second apart, at one speed of the machine. Their median and
+    quartiles, and how many; ``None`` without such pairs.
 
     Each size's fastest plan (the scaling rows) can come from different minutes, and on a
-    processor that moves between speed levels (this project's CI machine: up to ~1.7x,
+    processor that moves between speed levels (this project's CI machine: up to ~1.8x,
     minute to minute) their ratio then measures the machine: one run of ``bench planner``
     gave x1.61 between the fastest plans where the same planner gives x1.84-1.86 in pairs."""
     ratios = [
