@@ -82,6 +82,15 @@ def all_fit(largest: float, longest: float) -> bool:
     return longest < 1e90 and largest * (1.0 + longest) ** 3 < _ROOM
 
 
+def hold_arrays(state: np.ndarray, t0: float, duration: float) -> tuple[np.ndarray, np.ndarray]:
+    """Knots and coefficients of :meth:`Trajectory.hold` (one constant-velocity edge from
+    ``state`` over ``[t0, t0 + duration]``), unchecked."""
+    c = np.zeros((1, 2, 4))
+    c[0, :, 0] = state[:2]
+    c[0, :, 1] = state[2:]
+    return np.array([t0, t0 + duration]), c
+
+
 def representable(coeffs: np.ndarray, durations: np.ndarray) -> np.ndarray:
     """Per edge, whether position, velocity and acceleration stay finite in float64.
 
@@ -202,16 +211,13 @@ class Trajectory:
             raise InvalidInputError(f"state: expected shape (4,), got {state.shape}")
         t0 = finite_float(t0, "t0")
         duration = nonnegative_float(duration, "duration")
-        c = np.zeros((1, 2, 4))
-        c[0, :, 0] = state[:2]
-        c[0, :, 1] = state[2:]
-        t_end = t0 + duration
-        if not (np.isfinite(t_end) and representable(c, np.array([duration]))[0]):
+        knots, c = hold_arrays(state, t0, duration)
+        if not (np.isfinite(knots[1]) and representable(c, np.array([duration]))[0]):
             raise InvalidInputError(
                 f"duration: expected a span float64 can hold from t0 = {t0!r} at velocity {describe(state[2:])}, "
                 f"got {duration!r}"
             )
-        return cls._trusted(np.array([t0, t_end]), c)
+        return cls._trusted(knots, c)
 
     @staticmethod
     def concatenate(parts: Sequence[Trajectory]) -> Trajectory:

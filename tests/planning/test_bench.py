@@ -79,7 +79,10 @@ def test_scaling_rows_keep_each_seeds_fastest_round_with_the_sizes_interleaved(m
 def test_paired_growth_pairs_only_plans_of_one_round_and_seed():
     # Round 0 ran slow for both sizes, round 1 fast: each pair grows x2, while pairing
     # one round's small plan with the other's large one would give x2/3 or x6.
-    per_node = {(0, 7, 10): 3.0, (0, 7, 100): 6.0, (1, 7, 10): 1.0, (1, 7, 100): 2.0, (2, 7, 10): 5.0}
-    got = bench_planner.paired_growth(per_node, 10, 100)
+    rows = [
+        {"tree_size": 10, "us_per_node_rounds": [[0, 7, 3.0], [1, 7, 1.0], [2, 7, 5.0]]},
+        {"tree_size": 100, "us_per_node_rounds": [[0, 7, 6.0], [1, 7, 2.0]]},
+    ]
+    got = bench_planner.paired_growth(rows, 10, 100)
     assert got == {"median": 2.0, "q1": 2.0, "q3": 2.0, "pairs": 2}  # round 2 has no large plan
-    assert bench_planner.paired_growth({(0, 0, 10): 1.0}, 10, 100) is None
+    assert bench_planner.paired_growth(rows[:1], 10, 100) is None

@@ -12,7 +12,7 @@ import numpy as np
 
 from .._validation import as_states, finite_float, positive_float
 from ..errors import InvalidInputError
-from ..trajectory import Trajectory, all_fit, representable
+from ..trajectory import Trajectory, all_fit, hold_arrays, representable
 
 __all__ = ["braking_from", "braking_trajectory"]
 
@@ -45,9 +45,7 @@ def braking_from(state: np.ndarray, t0: float, decel: float, hold: float = 1.0) 
     float64 cannot hold of the motion is still refused."""
     speed = float(np.hypot(state[2], state[3]))
     if speed == 0.0:
-        c = np.zeros((1, 2, 4))
-        c[0, :, 0] = state[:2]
-        knots = np.array([t0, t0 + hold])
+        knots, c = hold_arrays(state, t0, hold)
     else:
         t_stop = speed / decel
         c = np.zeros((2, 2, 4))

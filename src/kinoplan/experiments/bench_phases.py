@@ -42,6 +42,7 @@ from kinoplan.experiments.bench_planner import (
     _mean_k,
     fastest_rounds,
     paired_growth,
+    per_round,
     scenario,
 )
 from kinoplan.planning import _kernels as K
@@ -140,8 +141,7 @@ def _child(sizes, seeds, progress: bool, rounds: int = SCALING_ROUNDS) -> dict:
                 "tree_size": n,
                 "us_per_node": float(np.mean([wall for wall, _ in kept])),
                 "phases_us_per_node": {name: float(np.mean([p[name] for _, p in kept])) for name in PHASE_NAMES},
-                # every growth's wall time per node as [round, seed, us] (for paired_growth)
-                "us_per_node_rounds": [[r, seed, t] for (r, seed, m), t in times.items() if m == n],
+                "us_per_node_rounds": per_round(times, n),  # wall us per node (for paired_growth)
             }
         )
     return {"compile_s": compile_s, "ticks_per_us": ticks_per_us, "seeds": list(seeds), "rounds": rounds, "rows": rows}
@@ -155,12 +155,11 @@ def _growth(rows, neighbor_factor: float) -> dict:
         return sum(row["phases_us_per_node"][name] for name in names)
 
     mean_k = _mean_k((first["tree_size"], last["tree_size"]), neighbor_factor)
-    per_node = {(r, seed, row["tree_size"]): us for row in (first, last) for r, seed, us in row["us_per_node_rounds"]}
     return {
         "from": first["tree_size"],
         "to": last["tree_size"],
         "per_node": last["us_per_node"] / first["us_per_node"],
-        "per_node_paired": paired_growth(per_node, first["tree_size"], last["tree_size"]),
+        "per_node_paired": paired_growth((first, last), first["tree_size"], last["tree_size"]),
         "without_preparation": (last["us_per_node"] - total(last, PREPARATION))
         / (first["us_per_node"] - total(first, PREPARATION)),
         "preparation": total(last, PREPARATION) / total(first, PREPARATION),

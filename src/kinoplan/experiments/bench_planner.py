@@ -258,7 +258,7 @@ def fastest_rounds(sizes, seeds, rounds: int, measure, bar, times: dict | None =
     each round measuring every size in turn seed by seed (so a drift of the machine's
     speed reaches all sizes alike); per ``(n, seed)`` the result of the fastest round.
     ``times``, if given, gets every measurement as ``times[round, seed, n] = time`` (for
-    :func:`paired_growth`)."""
+    :func:`per_round`)."""
     best: dict = {}
     for r in range(rounds):
         for seed in seeds:
@@ -272,17 +272,24 @@ def fastest_rounds(sizes, seeds, rounds: int, measure, bar, times: dict | None =
     return {key: result for key, (_, result) in best.items()}
 
 
-def paired_growth(per_node: dict, small: int, large: int) -> dict | None:
-    """How the time per node grows from ``small`` to ``large`` nodes, pair by pair:
-    ``per_node[round, seed, n]``, each plan's time per node by round and seed (the times
-    :func:`fastest_rounds` records), gives one ratio per round and seed, from two plans
-    made a fraction of a second apart, at one speed of the machine. Their median and
-    quartiles, and how many; ``None`` without such pairs.
+def per_round(times: dict, n: int, scale: float = 1.0) -> list:
+    """The times :func:`fastest_rounds` recorded for size ``n``, each times ``scale``, as
+    ``[round, seed, value]`` rows (what :func:`paired_growth` reads)."""
+    return [[r, seed, scale * t] for (r, seed, m), t in times.items() if m == n]
+
+
+def paired_growth(rows, small: int, large: int) -> dict | None:
+    """How the time per node grows from ``small`` to ``large`` nodes, pair by pair: each
+    row (``tree_size``; ``us_per_node_rounds``, its plans' times per node by round and
+    seed, :func:`per_round`) gives one ratio per round and seed, from two plans made a
+    fraction of a second apart, at one speed of the machine. Their median and quartiles,
+    and how many; ``None`` without such pairs.
 
     Each size's fastest plan (the scaling rows) can come from different minutes, and on a
     processor that moves between speed levels (this project's CI machine: up to ~1.8x,
     minute to minute) their ratio then measures the machine: one run of ``bench planner``
     gave x1.61 between the fastest plans where the same planner gives x1.84-1.86 in pairs."""
+    per_node = {(r, seed, row["tree_size"]): us for row in rows for r, seed, us in row["us_per_node_rounds"]}
     ratios = [
         per_node[r, seed, large] / per_node[r, seed, small]
         for (r, seed, n) in per_node
@@ -320,8 +327,7 @@ def _scaling(sizes, runs: int, bar, rounds: int = SCALING_ROUNDS) -> list:
                 "us_per_node": 1e3 * median / n,
                 "solves_per_node": float(np.mean(solves)),  # (deterministic: the same each round)
                 "mean_k": mean_k[n],
-                # every plan's time per node as [round, seed, us] (for paired_growth)
-                "us_per_node_rounds": [[r, seed, 1e3 * t / n] for (r, seed, m), t in times.items() if m == n],
+                "us_per_node_rounds": per_round(times, n, 1e3 / n),  # (for paired_growth)
             }
         )
     return rows
@@ -334,12 +340,11 @@ def scaling_growth(rows, small: int, large: int) -> dict | None:
     by_size = {row["tree_size"]: row for row in rows}
     if small not in by_size or large not in by_size:
         return None
-    per_node = {(r, seed, row["tree_size"]): us for row in rows for r, seed, us in row["us_per_node_rounds"]}
     return {
         "from": small,
         "to": large,
         "fastest": by_size[large]["us_per_node"] / by_size[small]["us_per_node"],
-        "paired": paired_growth(per_node, small, large),
+        "paired": paired_growth(rows, small, large),
         "mean_k": by_size[large]["mean_k"] / by_size[small]["mean_k"],
     }
 
