@@ -47,3 +47,31 @@ def test_without_cpuinfo_or_with_an_unreadable_clock_the_record_is_still_complet
     assert info["simd"] == [] and "none listed" in describe_machine(info)
     assert {"python", "numpy", "numba", "arch"} <= set(info)
     assert machine("model name\t: X\ncpu MHz\t\t: unknown\n")["cpu_mhz"] is None
+
+
+def test_the_speed_reference_solves_its_fixed_pairs_exactly():
+    import numpy as np
+
+    from kinoplan.dynamics.double_integrator import solve_tau
+    from kinoplan.experiments import bench
+
+    pairs = bench.reference_pairs()
+    assert pairs.shape == (bench.REFERENCE_SOLVES, 8) and not pairs.flags.writeable
+    assert np.all(np.abs(pairs[:, [0, 4]]) <= 9.0) and np.all(np.abs(pairs[:, [1, 5]]) <= 6.0)
+    assert np.all(np.hypot(pairs[:, 2], pairs[:, 3]) <= 3.0) and np.all(np.hypot(pairs[:, 6], pairs[:, 7]) <= 3.0)
+    out = np.zeros(len(pairs))
+    bench.reference_costs_into(pairs, bench.REFERENCE_R, out)
+    # The compiled workload is the planner's exact solve: the same costs as the numpy path.
+    np.testing.assert_allclose(out, solve_tau(pairs[:, :4], pairs[:, 4:], bench.REFERENCE_R)[1], rtol=1e-12)
+    assert np.all(out > 0.0)
+
+
+def test_the_speed_reference_keeps_its_fastest_run(monkeypatch):
+    from kinoplan.experiments import bench
+
+    runs = []
+    clock = iter([0.0, 3.0, 10.0, 11.0, 20.0, 22.0])  # runs of 3, 1 and 2 s
+    monkeypatch.setattr(bench, "reference_costs_into", lambda pairs, r, out: runs.append(len(pairs)))
+    monkeypatch.setattr(bench.time, "perf_counter", lambda: next(clock))
+    assert bench.speed_reference(repeats=3) == 1.0
+    assert runs == [bench.REFERENCE_SOLVES] * 3

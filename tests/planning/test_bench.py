@@ -31,6 +31,10 @@ def test_quick_benchmark_writes_figures_and_json(tmp_path, warm_planner, capsys)
     # after it) skips most of the ~2 x 300 solves an iteration's two queries would need.
     assert [r["tree_size"] for r in saved["scaling"]] == [75, 300]
     assert all(r["us_per_node"] > 0 for r in saved["scaling"])
+    # Every scaling plan (one seed, two rounds) comes with the speed reference timed before it.
+    assert all(len(r["reference_ms"]) == 2 and r["plan_per_reference"] > 0 for r in saved["scaling"])
+    reference = saved["speed_reference"]
+    assert 0 < reference["ms_min"] <= reference["ms_median"] <= reference["ms_max"]
     assert 0 < saved["scaling"][1]["solves_per_node"] < 0.5 * 2 * 300
     # k(n) = ceil(4 ln(n + 1)) over n = 1 ... 300: 3, 5, 6, 7, ... 23.
     assert saved["scaling"][1]["mean_k"] == pytest.approx(np.mean(np.ceil(4.0 * np.log(np.arange(2, 302)))))
@@ -57,6 +61,8 @@ def test_scaling_rows_keep_each_seeds_fastest_round_with_the_sizes_interleaved(m
         return SimpleNamespace(stats=SimpleNamespace(compute_time_ms=next(times), exact_solves=3 * cfg.tree_size))
 
     monkeypatch.setattr(bench_planner, "_plan", fake_plan)
+    references = iter([0.001, 0.002, 0.001, 0.002, 0.002, 0.004, 0.001, 0.002])  # [s], one before each plan
+    monkeypatch.setattr(bench_planner, "speed_reference", lambda: next(references))
     bar = SimpleNamespace(update=lambda *a: None)
     rows = bench_planner._scaling([10, 100], 2, bar, rounds=2)
     assert calls == [(1000, 10), (1000, 100), (1001, 10), (1001, 100)] * 2
@@ -74,6 +80,13 @@ def test_scaling_rows_keep_each_seeds_fastest_round_with_the_sizes_interleaved(m
     assert growth["paired"]["median"] == pytest.approx(1.0)
     assert (growth["paired"]["q1"], growth["paired"]["q3"]) == pytest.approx((11 / 12, 1.125))
     assert bench_planner.scaling_growth(rows, 10, 1000) is None
+    # Each plan over the speed reference timed just before it (ms over ms), the median
+    # over all plans of a size: size 10 -> 5/1, 7/1, 4/2, 6/1; size 100 -> 50/2, 70/2, 60/4, 40/2.
+    assert [r["plan_per_reference"] for r in rows] == [5.5, 22.5]
+    assert sorted(rows[1]["reference_ms"]) == [2.0, 2.0, 2.0, 4.0]
+    summary = bench_planner.reference_summary(rows)
+    assert summary == {"solves": 2048, "ms_median": 2.0, "ms_min": 1.0, "ms_max": 4.0, "spread": 4.0}
+    assert bench_planner.reference_summary([]) is None
 
 
 def test_paired_growth_pairs_only_plans_of_one_round_and_seed():

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import functools
 import json
+import math
 import os
 import platform
 import time
@@ -11,10 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from ..dynamics.double_integrator import DoubleIntegrator
+from .._jit import njit
+from ..dynamics.double_integrator import DoubleIntegrator, solve_scalars
 from ..online.orca import orca_available
 
-__all__ = ["bench_steering", "describe_machine", "machine", "run"]
+__all__ = ["bench_steering", "describe_machine", "machine", "run", "speed_reference"]
 
 #: Vector instruction sets worth naming beside a timing: the bound pass and the edge
 #: check run as wide as these allow, so the same code can be 2-4 times faster on one
@@ -58,6 +61,56 @@ def machine(cpuinfo: str | None = None) -> dict:
         "numpy": np.__version__,
         "numba": numba.__version__,
     }
+
+
+#: Exact two-point solves in one run of :func:`speed_reference`.
+REFERENCE_SOLVES = 2048
+#: The control weight of the reference's solves (the planner's default).
+REFERENCE_R = 0.5
+
+
+@functools.cache
+def reference_pairs() -> np.ndarray:
+    """The reference's fixed state pairs ``(x0, x1)`` as rows of 8: positions over the
+    18 x 12 m area of play, velocities up to 3 m/s in any direction (what the planner
+    samples), from a fixed seed."""
+    rng = np.random.default_rng(20261225)
+    pos = rng.uniform([-9.0, -6.0], [9.0, 6.0], size=(2, REFERENCE_SOLVES, 2))
+    speed = 3.0 * np.sqrt(rng.uniform(size=(2, REFERENCE_SOLVES)))
+    heading = rng.uniform(0.0, 2.0 * math.pi, size=(2, REFERENCE_SOLVES))
+    vel = np.stack([speed * np.cos(heading), speed * np.sin(heading)], axis=-1)
+    pairs = np.concatenate([pos[0], vel[0], pos[1], vel[1]], axis=1)
+    pairs.setflags(write=False)
+    return pairs
+
+
+@njit(refcounts=False)
+def reference_costs_into(pairs, r, out):
+    """The optimal cost of each pair of :func:`reference_pairs` into ``out``, one compiled
+    solve after another (:func:`~kinoplan.dynamics.double_integrator.solve_scalars`)."""
+    for i in range(pairs.shape[0]):
+        _, out[i] = solve_scalars(
+            pairs[i, 4] - pairs[i, 0], pairs[i, 5] - pairs[i, 1], pairs[i, 2], pairs[i, 3], pairs[i, 6], pairs[i, 7], r
+        )
+
+
+def speed_reference(repeats: int = 3) -> float:
+    """Seconds for a fixed workload, :data:`REFERENCE_SOLVES` exact two-point solves of
+    :func:`reference_pairs` (the fastest of ``repeats`` runs): a measure of how fast the
+    machine runs the planner's kind of work at this moment.
+
+    Timed beside each plan, it lets plan times from different hours, or from a processor
+    that moves between speed levels (this project's CI machine: up to ~1.85x within a
+    day), be compared as ratios to it. Exact solves are a third to a half of a plan; the
+    rest (the bound pass, the walks) need not follow a change of speed exactly."""
+    pairs = reference_pairs()
+    out = np.empty(pairs.shape[0])
+    best = math.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        reference_costs_into(pairs, REFERENCE_R, out)
+        best = min(best, time.perf_counter() - t)
+    return best
 
 
 def describe_machine(info: dict) -> str:

@@ -17,7 +17,10 @@ Times are wall clock on one core, including the Python driver; the growth sweep 
 the fastest of two identical runs of each (deterministic) plan, the scaling rows the
 fastest of :data:`SCALING_ROUNDS` rounds that plan every size in turn. The growth of the
 time per node from 1000 to 10 000 nodes is also taken pair by pair, each seed's two sizes
-from one round (:func:`paired_growth`).
+from one round (:func:`paired_growth`). Before every scaling plan a fixed workload is
+timed (:func:`~kinoplan.experiments.bench.speed_reference`), and each row gives its
+plans' time over that reference: a figure that follows the planner, not the speed the
+machine happened to run at.
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ import numpy as np
 
 import kinoplan as kp
 from kinoplan._jit import njit
-from kinoplan.experiments.bench import machine
+from kinoplan.experiments.bench import REFERENCE_SOLVES, machine, speed_reference
 from kinoplan.planning import _kernels as K
 from kinoplan.planning import rrt_star
 from kinoplan.trajectory import hermite_coeffs
@@ -309,9 +312,12 @@ def _scaling(sizes, runs: int, bar, rounds: int = SCALING_ROUNDS) -> list:
     work each query must do however it searches."""
     base = kp.PlannerConfig(try_direct=False)
     mean_k = _mean_k(sizes, base.neighbor_factor)
+    references: dict = {}  # (n, seed) -> [(plan ms, reference ms), ...] over the rounds
 
     def measure(n, seed):
+        reference_ms = 1e3 * speed_reference()  # the machine's speed just before the plan
         stats = _plan(1000 + seed, dataclasses.replace(base, tree_size=n)).stats
+        references.setdefault((n, seed), []).append((stats.compute_time_ms, reference_ms))
         return stats.compute_time_ms, (stats.compute_time_ms, stats.exact_solves / n)
 
     times: dict = {}
@@ -320,6 +326,7 @@ def _scaling(sizes, runs: int, bar, rounds: int = SCALING_ROUNDS) -> list:
     for n in sizes:
         ms, solves = zip(*(best[n, seed] for seed in range(runs)), strict=True)
         median = float(np.median(ms))
+        pairs = [pair for seed in range(runs) for pair in references[n, seed]]
         rows.append(
             {
                 "tree_size": n,
@@ -328,9 +335,28 @@ def _scaling(sizes, runs: int, bar, rounds: int = SCALING_ROUNDS) -> list:
                 "solves_per_node": float(np.mean(solves)),  # (deterministic: the same each round)
                 "mean_k": mean_k[n],
                 "us_per_node_rounds": per_round(times, n, 1e3 / n),  # (for paired_growth)
+                # Every plan of this size over its reference just before it, the median.
+                "plan_per_reference": float(np.median([plan / ref for plan, ref in pairs])),
+                "reference_ms": [ref for _, ref in pairs],
             }
         )
     return rows
+
+
+def reference_summary(rows) -> dict | None:
+    """The machine-speed reference over :func:`_scaling`'s rows (every plan's, in ms): its
+    median, fastest and slowest, and the slowest over the fastest (how far the machine's
+    speed moved during them); ``None`` without rows."""
+    refs = [ref for row in rows for ref in row["reference_ms"]]
+    if not refs:
+        return None
+    return {
+        "solves": REFERENCE_SOLVES,
+        "ms_median": float(np.median(refs)),
+        "ms_min": float(np.min(refs)),
+        "ms_max": float(np.max(refs)),
+        "spread": float(np.max(refs) / np.min(refs)),
+    }
 
 
 def scaling_growth(rows, small: int, large: int) -> dict | None:
@@ -506,6 +532,7 @@ def run(out_dir, quick: bool = False, progress: bool = True, rounds: int | None 
         "scaling": scaling,
         "scaling_rounds": rounds,
         "scaling_growth": scaling_growth(scaling, 1000, 10000),
+        "speed_reference": reference_summary(scaling),
         "edge_check": edge_check,
         "neighbour_queries": queries,
         "first_plan": first_plan,
@@ -546,11 +573,22 @@ def run(out_dir, quick: bool = False, progress: bool = True, rounds: int | None 
     _print_table(growth, box, effects, first_plan)
     print(
         f"\nscaling (p = 0.1; per seed the fastest of {rounds} rounds over all sizes, the median over seeds): "
-        "nodes, ms, us per node, exact solves per node, mean k while growing"
+        "nodes, ms, us per node, exact solves per node, mean k while growing, plan / speed reference"
     )
     for row in scaling:
         ms, us, solves = row["time_ms_median"], row["us_per_node"], row["solves_per_node"]
-        print(f"{row['tree_size']:>6} {ms:10.2f} {us:8.1f} {solves:8.1f} {row['mean_k']:8.1f}")
+        print(
+            f"{row['tree_size']:>6} {ms:10.2f} {us:8.1f} {solves:8.1f} {row['mean_k']:8.1f} "
+            f"{row['plan_per_reference']:9.2f}"
+        )
+    reference = data["speed_reference"]
+    if reference is not None:
+        print(
+            f"speed reference ({reference['solves']} exact solves, fastest of 3, timed before every scaling plan): "
+            f"median {reference['ms_median']:.3f} ms, {reference['ms_min']:.3f}-{reference['ms_max']:.3f} ms "
+            f"over the plans (x{reference['spread']:.2f}); plan / reference follows the machine's slow drifts "
+            "of speed, so compare it between runs"
+        )
     between = data["scaling_growth"]
     if between is not None and between["paired"] is not None:
         paired, k_growth = between["paired"], between["mean_k"]
