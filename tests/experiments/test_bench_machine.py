@@ -2,6 +2,10 @@
 
 import os
 
+import numpy as np
+
+from kinoplan.dynamics.double_integrator import solve_tau
+from kinoplan.experiments import bench
 from kinoplan.experiments.bench import describe_machine, machine
 
 X86 = """processor	: 0
@@ -50,11 +54,6 @@ def test_without_cpuinfo_or_with_an_unreadable_clock_the_record_is_still_complet
 
 
 def test_the_speed_reference_solves_its_fixed_pairs_exactly():
-    import numpy as np
-
-    from kinoplan.dynamics.double_integrator import solve_tau
-    from kinoplan.experiments import bench
-
     pairs = bench.reference_pairs()
     assert pairs.shape == (bench.REFERENCE_SOLVES, 8) and not pairs.flags.writeable
     assert np.all(np.abs(pairs[:, [0, 4]]) <= 9.0) and np.all(np.abs(pairs[:, [1, 5]]) <= 6.0)
@@ -67,8 +66,6 @@ def test_the_speed_reference_solves_its_fixed_pairs_exactly():
 
 
 def test_the_speed_reference_keeps_its_fastest_run(monkeypatch):
-    from kinoplan.experiments import bench
-
     runs = []
     clock = iter([0.0, 3.0, 10.0, 11.0, 20.0, 22.0])  # runs of 3, 1 and 2 s
     monkeypatch.setattr(bench, "reference_costs_into", lambda pairs, r, out: runs.append(len(pairs)))
