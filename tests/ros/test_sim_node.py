@@ -46,17 +46,22 @@ def test_ros_sim_publishes_the_scenario_and_obeys_cmd_vel(ros_env, rospy_node):
         frame, _, rows, ids = conv.obstacles_from_markers(arr)
         assert frame == "field" and rows.shape == (8, 5) and ids is None
         # Drive forward (+x, the robot faces +x) for one second.
+        start = time.perf_counter()
         deadline = time.monotonic() + 1.0
         while time.monotonic() < deadline:
             cmd.publish(Twist(linear=type(Twist().linear)(x=1.0, y=0.0, z=0.0)))
             time.sleep(1 / 30)
-        _, _, pose, vel = conv.state_from_odometry(odom.latest())
-        assert pose[0] > -7.8 and vel[0] > 0.5
+        _, _, pose, _ = conv.state_from_odometry(odom.latest())
+        # It drove at speed under the commands. (Judged over the whole second, not at its
+        # end: on a loaded 2-core machine one stall of the publishing process longer than
+        # the 0.25 s watchdog lets the base brake before the last reading.)
+        top = max(conv.state_from_odometry(m)[3][0] for t, m in odom.snapshot() if t >= start)
+        assert pose[0] > -7.8 and top > 0.5
         # Commands stop: the simulated base's watchdog brings it to rest.
         rest = odom.wait(
             lambda m: abs(m.twist.twist.linear.x) < 1e-3 and m.header.stamp.to_sec() > 0, timeout=5, new_only=True
         )
-        assert conv.state_from_odometry(rest)[2][0] > pose[0]  # it coasted on while braking, then stopped
+        assert conv.state_from_odometry(rest)[2][0] >= pose[0]  # it braked forwards (never back), then stopped
         report = json.loads(status.wait(lambda m: json.loads(m.data)["commands"] > 0, timeout=5).data)
         assert report["contacts"] >= 0 and report["reached_goal"] is False
     finally:
