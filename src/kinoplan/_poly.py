@@ -19,7 +19,6 @@ __all__ = [
     "cardano_root_scalar",
     "depressed_quartic_candidates",
     "depressed_quartic_candidates_scalar",
-    "ferrari_candidates_scalar",
     "ferrari_four_scalar",
     "largest_cubic_root_scalar",
     "largest_real_cubic_root",
@@ -255,8 +254,11 @@ def _polish_quartic(x, P, Q, S, steps):
 @njit(refcounts=False)
 def depressed_quartic_candidates_scalar(P, Q, S):
     """:func:`depressed_quartic_candidates` for one quartic ``x^4 + P x^2 + Q x + S``
-    (compiled): the five candidates, each polished by Newton steps."""
-    return ferrari_candidates_scalar(P, Q, S, resolvent_root_scalar(P, Q, S))
+    (compiled): the five candidates, each polished by Newton steps: Ferrari's four
+    (:func:`ferrari_four_scalar`) and the biquadratic one
+    (:func:`biquadratic_candidate_scalar`)."""
+    x0, x1, x2, x3 = ferrari_four_scalar(P, Q, S, resolvent_root_scalar(P, Q, S))
+    return x0, x1, x2, x3, biquadratic_candidate_scalar(P, Q, S)
 
 
 @njit(refcounts=False, inline="always")
@@ -265,16 +267,6 @@ def resolvent_root_scalar(P, Q, S):
     Q^2 / 8)`` of ``x^4 + P x^2 + Q x + S`` (:func:`depressed_quartic_candidates`), the
     input of :func:`ferrari_four_scalar`."""
     return largest_cubic_root_scalar(-P / 2.0, -S, P * S / 2.0 - Q * Q / 8.0)
-
-
-@njit(refcounts=False, inline="always")
-def ferrari_candidates_scalar(P, Q, S, y):
-    """The five polished candidates of :func:`depressed_quartic_candidates_scalar`, given
-    ``y``, the largest root of its resolvent cubic: Ferrari's four
-    (:func:`ferrari_four_scalar`) and the biquadratic one
-    (:func:`biquadratic_candidate_scalar`)."""
-    x0, x1, x2, x3 = ferrari_four_scalar(P, Q, S, y)
-    return x0, x1, x2, x3, biquadratic_candidate_scalar(P, Q, S)
 
 
 @njit(refcounts=False, inline="always")

@@ -312,12 +312,11 @@ def _scaling(sizes, runs: int, bar, rounds: int = SCALING_ROUNDS) -> list:
     work each query must do however it searches."""
     base = kp.PlannerConfig(try_direct=False)
     mean_k = _mean_k(sizes, base.neighbor_factor)
-    references: dict = {}  # (n, seed) -> [(plan ms, reference ms), ...] over the rounds
+    references: dict = {}  # (n, seed) -> the speed reference [ms] before each round's plan
 
     def measure(n, seed):
-        reference_ms = 1e3 * speed_reference()  # the machine's speed just before the plan
+        references.setdefault((n, seed), []).append(1e3 * speed_reference())  # just before the plan
         stats = _plan(1000 + seed, dataclasses.replace(base, tree_size=n)).stats
-        references.setdefault((n, seed), []).append((stats.compute_time_ms, reference_ms))
         return stats.compute_time_ms, (stats.compute_time_ms, stats.exact_solves / n)
 
     times: dict = {}
@@ -326,7 +325,7 @@ def _scaling(sizes, runs: int, bar, rounds: int = SCALING_ROUNDS) -> list:
     for n in sizes:
         ms, solves = zip(*(best[n, seed] for seed in range(runs)), strict=True)
         median = float(np.median(ms))
-        pairs = [pair for seed in range(runs) for pair in references[n, seed]]
+        over_reference = [t / references[n, seed][r] for (r, seed, m), t in times.items() if m == n]
         rows.append(
             {
                 "tree_size": n,
@@ -336,8 +335,8 @@ def _scaling(sizes, runs: int, bar, rounds: int = SCALING_ROUNDS) -> list:
                 "mean_k": mean_k[n],
                 "us_per_node_rounds": per_round(times, n, 1e3 / n),  # (for paired_growth)
                 # Every plan of this size over its reference just before it, the median.
-                "plan_per_reference": float(np.median([plan / ref for plan, ref in pairs])),
-                "reference_ms": [ref for _, ref in pairs],
+                "plan_per_reference": float(np.median(over_reference)),
+                "reference_ms": [ref for seed in range(runs) for ref in references[n, seed]],
             }
         )
     return rows
