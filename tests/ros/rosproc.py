@@ -8,6 +8,7 @@ import os
 import threading
 import time
 
+import numpy as np
 import pytest
 
 from kinoplan.ros import ros_available
@@ -33,6 +34,23 @@ def require_ros() -> None:
 
 #: The nodes as processes (kept under the tests' old name).
 Proc = KinoplanProcess
+
+
+def steady_rate(times) -> float:
+    """A stream's rate [Hz] from its message times, robust to a stall of the listener.
+
+    Each message is paired with the one half the stream later; the rate is that lag (in
+    messages) over the median of the pairs' time apart. A stall of the listening process
+    (a late tail, a burst after it, or messages lost meanwhile) touches a minority of the
+    pairs and leaves the median in place, where a least-squares slope of time against
+    count tilts with a late tail; a publisher that runs slow throughout lengthens every
+    pair, and so the median. Ticks a publisher skips now and then are for a mean to see.
+    """
+    times = np.asarray(times, dtype=float)
+    if times.size < 4:
+        raise AssertionError(f"too few messages for a rate: {times.size}")
+    lag = times.size // 2
+    return float(lag / np.median(times[lag:] - times[:-lag]))
 
 
 class Listener:

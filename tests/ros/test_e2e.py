@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 import pytest
-from rosproc import Listener, Proc
+from rosproc import Listener, Proc, steady_rate
 
 pytestmark = [
     pytest.mark.usefixtures("rospy_node"),
@@ -80,6 +80,15 @@ def test_corner_to_corner_goal_reached_without_contact(experiment):
     assert {"DRIVING", "ARRIVED"} <= statuses, statuses
 
 
+def _tick_times(record) -> np.ndarray:
+    """The node's control ticks that drove the robot, on its own clock: the log times [s]
+    of its recording's ``/tracking`` rows."""
+    from mcap.reader import make_reader
+
+    with open(record, "rb") as fh:
+        return np.array([m.log_time * 1e-9 for _, _, m in make_reader(fh).iter_messages(topics=["/tracking"])])
+
+
 def test_cmd_vel_at_60_hz_and_its_age(experiment):
     cmds = experiment["cmd"]
     moving = [i for i, (_, m) in enumerate(cmds) if m.linear.x or m.linear.y or m.angular.z]
@@ -87,13 +96,26 @@ def test_cmd_vel_at_60_hz_and_its_age(experiment):
     # the rate is the topic's, whatever the command says).
     times = np.array([t for t, _ in cmds[moving[0] : moving[-1] + 1]])
     assert len(times) > 300  # several seconds of driving
-    rate = 1.0 / np.polyfit(np.arange(len(times)), times, 1)[0]
+    received = steady_rate(times)
+    # The node's own schedule, which no stall of this listening process can move.
+    ticks = _tick_times(experiment["record"])
+    scheduled = steady_rate(ticks)
+    mean = (len(ticks) - 1) / (ticks[-1] - ticks[0])
     ages = experiment["ages"]
     ages = ages[np.isfinite(ages)]
     stats = [ln for ln in experiment["node_out"] if ln.startswith("kinoplan ros: {")]
-    print(f"\ncmd_vel {rate:.2f} Hz; command age [ms] median {np.median(ages):.2f} p99 {np.percentile(ages, 99):.2f}")
+    print(
+        f"\ncmd_vel received at {received:.2f} Hz; node ticks {scheduled:.2f} Hz "
+        f"(robust), {mean:.2f} Hz (mean over {len(ticks)}); command age [ms] median {np.median(ages):.2f} "
+        f"p99 {np.percentile(ages, 99):.2f}"
+    )
+    print(f"{len(times)} commands in {np.ptp(times):.2f} s, {len(ticks)} ticks in {np.ptp(ticks):.2f} s")
     print(stats[-1] if stats else experiment["node_out"][-5:])
-    assert rate == pytest.approx(60.0, rel=0.01)
+    assert scheduled == pytest.approx(60.0, rel=0.01)
+    # Ticks go missing only when the node stalls past its 0.25 s resynchronisation.
+    assert mean == pytest.approx(60.0, rel=0.03)
+    # What a base would receive: the listener's scheduling jitter widens the tolerance.
+    assert received == pytest.approx(60.0, rel=0.02)
     assert np.all(ages > -1.0)  # stamps are the odometry's: never from the future (1 ms clock slack)
     assert stats, "the node printed no statistics on shutdown"
     parsed = ast.literal_eval(stats[-1].split(": ", 1)[1])
