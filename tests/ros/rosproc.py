@@ -53,6 +53,33 @@ def steady_rate(times) -> float:
     return float(lag / np.median(times[lag:] - times[:-lag]))
 
 
+class Rates:
+    """The rates [Hz] a command stream is judged by: ``received``, the listener's receipts
+    (:func:`steady_rate`); ``scheduled``, the node's ticks on its own clock (the same);
+    ``mean``, those ticks over their span."""
+
+    def __init__(self, received_times, tick_times):
+        ticks = np.asarray(tick_times, dtype=float)
+        self.received = steady_rate(received_times)
+        self.scheduled = steady_rate(ticks)
+        self.mean = (ticks.size - 1) / (ticks[-1] - ticks[0])
+        self.ticks = ticks.size
+
+    def __str__(self) -> str:
+        return (
+            f"cmd_vel received at {self.received:.2f} Hz; node ticks {self.scheduled:.2f} Hz (robust), "
+            f"{self.mean:.2f} Hz (mean over {self.ticks})"
+        )
+
+    def check(self, hz: float) -> None:
+        """Assert the node keeps ``hz`` and a listener receives it."""
+        assert self.scheduled == pytest.approx(hz, rel=0.01), self
+        # Ticks go missing only when the node stalls past its 0.25 s resynchronisation.
+        assert self.mean == pytest.approx(hz, rel=0.03), self
+        # What a base would receive: the listener's scheduling jitter widens the tolerance.
+        assert self.received == pytest.approx(hz, rel=0.02), self
+
+
 class Listener:
     """Keeps every message of one topic with its receipt time (``time.perf_counter``)."""
 

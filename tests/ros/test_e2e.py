@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 import pytest
-from rosproc import Listener, Proc, steady_rate
+from rosproc import Listener, Proc, Rates
 
 pytestmark = [
     pytest.mark.usefixtures("rospy_node"),
@@ -96,26 +96,16 @@ def test_cmd_vel_at_60_hz_and_its_age(experiment):
     # the rate is the topic's, whatever the command says).
     times = np.array([t for t, _ in cmds[moving[0] : moving[-1] + 1]])
     assert len(times) > 300  # several seconds of driving
-    received = steady_rate(times)
     # The node's own schedule, which no stall of this listening process can move.
     ticks = _tick_times(experiment["record"])
-    scheduled = steady_rate(ticks)
-    mean = (len(ticks) - 1) / (ticks[-1] - ticks[0])
+    rates = Rates(times, ticks)
     ages = experiment["ages"]
     ages = ages[np.isfinite(ages)]
     stats = [ln for ln in experiment["node_out"] if ln.startswith("kinoplan ros: {")]
-    print(
-        f"\ncmd_vel received at {received:.2f} Hz; node ticks {scheduled:.2f} Hz "
-        f"(robust), {mean:.2f} Hz (mean over {len(ticks)}); command age [ms] median {np.median(ages):.2f} "
-        f"p99 {np.percentile(ages, 99):.2f}"
-    )
+    print(f"\n{rates}; command age [ms] median {np.median(ages):.2f} p99 {np.percentile(ages, 99):.2f}")
     print(f"{len(times)} commands in {np.ptp(times):.2f} s, {len(ticks)} ticks in {np.ptp(ticks):.2f} s")
     print(stats[-1] if stats else experiment["node_out"][-5:])
-    assert scheduled == pytest.approx(60.0, rel=0.01)
-    # Ticks go missing only when the node stalls past its 0.25 s resynchronisation.
-    assert mean == pytest.approx(60.0, rel=0.03)
-    # What a base would receive: the listener's scheduling jitter widens the tolerance.
-    assert received == pytest.approx(60.0, rel=0.02)
+    rates.check(60.0)
     assert np.all(ages > -1.0)  # stamps are the odometry's: never from the future (1 ms clock slack)
     assert stats, "the node printed no statistics on shutdown"
     parsed = ast.literal_eval(stats[-1].split(": ", 1)[1])

@@ -15,7 +15,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from rosproc import require_ros, steady_rate
+from rosproc import Rates, require_ros
 
 from kinoplan.errors import InvalidInputError
 
@@ -210,21 +210,17 @@ def test_commands_at_60_hz_with_measured_age(harness):
         cmds = [c for c in h.cmds if c[1] == FakeNavigator.BODY]
         stamped = list(h.stamped)
     times = np.array([c[0] for c in cmds])
-    rate = steady_rate(times)  # as received; robust to a stall of this process
     ticks = np.array([u["t"] for u in h.fake.updates])
     ticks = ticks[ticks >= ticks[-1] - 3.0]  # the node's own clock, over the same seconds
-    mean = (len(ticks) - 1) / (ticks[-1] - ticks[0])
+    rates = Rates(times, ticks)
     ages = np.array([(recv - stamp) * 1e3 for recv, stamp in stamped])
     lateness = np.asarray(h.node.lateness_ms)
     print(
-        f"\ncmd_vel received at {rate:.2f} Hz over {len(times)} commands; node ticks "
-        f"{steady_rate(ticks):.2f} Hz (robust), {mean:.2f} Hz (mean); command age [ms] "
+        f"\n{rates}, over {len(times)} commands; command age [ms] "
         f"median {np.median(ages):.2f} p99 {np.percentile(ages, 99):.2f}; node tick lateness [ms] "
         f"median {np.median(lateness):.3f} p99 {np.percentile(lateness, 99):.3f}"
     )
-    assert steady_rate(ticks) == pytest.approx(60.0, rel=0.01)
-    assert mean == pytest.approx(60.0, rel=0.03)  # ticks go missing only in stalls past 0.25 s
-    assert rate == pytest.approx(60.0, rel=0.02)  # the listener's scheduling jitter on top
+    rates.check(60.0)
     assert np.all(ages >= 0.0)  # every command answers odometry that had already arrived
     # The node passes the odometry through in the field frame, velocity into the world frame.
     last = h.fake.updates[-1]

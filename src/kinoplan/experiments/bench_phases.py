@@ -42,6 +42,7 @@ from kinoplan.experiments.bench_planner import (
     _mean_k,
     fastest_rounds,
     paired_growth,
+    paired_text,
     per_round,
     scenario,
 )
@@ -179,11 +180,7 @@ def _print_table(res: dict) -> None:
     if g:
         paired = g["per_node_paired"]
         if paired is not None:
-            print(
-                f"from {g['from']} to {g['to']} nodes, per node plan by plan: x{paired['median']:.2f} "
-                f"(median of {paired['pairs']} pairs grown in one round, "
-                f"quartiles {paired['q1']:.2f}-{paired['q3']:.2f})"
-            )
+            print(f"from {g['from']} to {g['to']} nodes, per node: {paired_text(paired)}")
         print(
             f"from {g['from']} to {g['to']} nodes, per node between the fastest: x{g['per_node']:.2f} in all; "
             f"x{g['without_preparation']:.2f} without the preparation (a neighbour search that cost nothing); "

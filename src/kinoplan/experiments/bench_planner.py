@@ -304,6 +304,14 @@ def paired_growth(rows, small: int, large: int) -> dict | None:
     return {"median": float(median), "q1": float(q1), "q3": float(q3), "pairs": len(ratios)}
 
 
+def paired_text(paired: dict) -> str:
+    """:func:`paired_growth`'s figures as printed by ``bench planner`` and ``bench phases``."""
+    return (
+        f"x{paired['median']:.2f} plan by plan (median of {paired['pairs']} pairs, each seed's two sizes "
+        f"from one round, quartiles {paired['q1']:.2f}-{paired['q3']:.2f})"
+    )
+
+
 def _scaling(sizes, runs: int, bar, rounds: int = SCALING_ROUNDS) -> list:
     """Plan time per tree size (p = 0.1, no direct edge): per seed the fastest of
     ``rounds`` plans, each round planning every size in turn; the median over seeds. Also
@@ -592,9 +600,8 @@ def run(out_dir, quick: bool = False, progress: bool = True, rounds: int | None 
     if between is not None and between["paired"] is not None:
         paired, k_growth = between["paired"], between["mean_k"]
         print(
-            f"time per node {between['from']} -> {between['to']} nodes: x{paired['median']:.2f} plan by plan "
-            f"(median of {paired['pairs']} pairs, each seed's two sizes planned in one round, quartiles "
-            f"{paired['q1']:.2f}-{paired['q3']:.2f}); x{between['fastest']:.2f} between the sizes' fastest plans; "
+            f"time per node {between['from']} -> {between['to']} nodes: {paired_text(paired)}; "
+            f"x{between['fastest']:.2f} between the sizes' fastest plans; "
             f"mean k x{k_growth:.2f}, so per node and neighbour x{paired['median'] / k_growth:.2f}"
         )
     print(
